@@ -1,0 +1,45 @@
+"""mascot: multi-agent systems control toolkit.
+
+Simulate, check and compare distributed adaptive controllers of uncertain nonlinear
+leader-follower multi-agent systems with unknown control directions and actuator faults.
+"""
+
+from .cases import case1, case2, paper_controller
+from .control import (
+    ExpSquaredCos,
+    GaussianFuzzyBasis,
+    KappaCosSqrt,
+    KappaSquaredCos,
+    KappaSquaredSin,
+    Nussbaum,
+    Scheme1,
+    nussbaum,
+)
+from .problem import Agents, DeadZone, Graph, Leader, NoFault, Problem
+from .simulation import SimulationError, SimulationResult, SolverOptions, simulate
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Agents",
+    "DeadZone",
+    "ExpSquaredCos",
+    "GaussianFuzzyBasis",
+    "Graph",
+    "KappaCosSqrt",
+    "KappaSquaredCos",
+    "KappaSquaredSin",
+    "Leader",
+    "NoFault",
+    "Nussbaum",
+    "Problem",
+    "Scheme1",
+    "SimulationError",
+    "SimulationResult",
+    "SolverOptions",
+    "case1",
+    "case2",
+    "nussbaum",
+    "paper_controller",
+    "simulate",
+]

@@ -1,0 +1,110 @@
+"""The paper's two simulation cases (SPEC sections 5 and 6), built from the public objects."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..control import GaussianFuzzyBasis, KappaSquaredCos, Scheme1
+from ..problem import Agents, DeadZone, Graph, Leader, Problem, zero_disturbance, zero_drift
+
+__all__ = ["case1", "case2", "paper_controller", "paper_graph", "CASES"]
+
+# Figure 2: F1 hears the leader; F2 hears F1; F3 and F4 hear F2.
+PAPER_LAPLACIAN = [[0, 0, 0, 0], [-1, 1, 0, 0], [0, -1, 1, 0], [0, -1, 0, 1]]
+PAPER_PINNING = [1, 0, 0, 0]
+PAPER_CENTRES = (2.5, 1.5, 0.5, -0.5, -1.5, -2.5)
+
+
+def paper_graph() -> Graph:
+    """The communication graph of the paper's Figure 2."""
+    return Graph.from_laplacian(PAPER_LAPLACIAN, PAPER_PINNING)
+
+
+def paper_controller(alpha_dot: str = "exact", tau: float = 0.01) -> Scheme1:
+    """Scheme 1 with the design parameters of Sections 4 and 5 of the paper."""
+    return Scheme1(
+        basis=GaussianFuzzyBasis(centres=PAPER_CENTRES, widths=1.0),
+        rho1=50.0,
+        rho2=10.0,
+        gamma1=10.0,
+        gamma2=10.0,
+        eta1=20.0,
+        eta2=20.0,
+        eps1=0.1,
+        eps2=0.1,
+        theta=0.01,
+        nussbaum=KappaSquaredCos(),
+        kappa1_0=0.01,
+        kappa2_0=0.01,
+        w1_0=0.01,
+        w2_0=0.01,
+        alpha_dot=alpha_dot,
+        tau=tau,
+    )
+
+
+def paper_dead_zone() -> DeadZone:
+    """omega = 1.5, b_r = 0.3, b_l = 0.1."""
+    return DeadZone(omega=1.5, b_right=0.3, b_left=0.1)
+
+
+def case1_f(x, v):
+    """f_i = x_i exp(-1.5 x_i)."""
+    return x * np.exp(-1.5 * x)
+
+
+def case1_g(x, v):
+    """g_i = 0.3 sin(x_i) cos(v_i)."""
+    return 0.3 * np.sin(x) * np.cos(v)
+
+
+def case1_delta1(t):
+    """Delta_i1 = 0.01 sin t."""
+    return 0.01 * np.sin(t)
+
+
+def case1_delta2(t):
+    """Delta_i2 = 0.01 cos t."""
+    return 0.01 * np.cos(t)
+
+
+def ship_g(x, v):
+    """f_i2 = -x_i2/21 - 0.3 x_i2^3 / 21 (Case 2, the ship's yaw-rate dynamics)."""
+    return -v / 21.0 - 0.3 * v**3 / 21.0
+
+
+def case1(a1=1.5, a2=2.0) -> Problem:
+    """Case 1: four second-order nonlinear followers (Section 4, Figures 3-9).
+
+    ``a1`` and ``a2`` (scalars or one per agent) let the same case be run with other control
+    directions; the paper's are 1.5 and 2.
+    """
+    agents = Agents(
+        x0=[0.25, 0.15, 0.1, 0.35],
+        v0=[0.0, 0.0, 0.0, 0.0],
+        a1=a1,
+        a2=a2,
+        f=case1_f,
+        g=case1_g,
+        delta1=case1_delta1,
+        delta2=case1_delta2,
+    )
+    return Problem(agents, paper_graph(), Leader.sinusoid(0.2, 0.5, 1.0), paper_dead_zone(), name="case1")
+
+
+def case2(a1=1.0, a2=0.23 / 21.0) -> Problem:
+    """Case 2: four ships' steering dynamics (Figures 10-16): x' = x2, x2' = B uF + f(x2)."""
+    agents = Agents(
+        x0=[0.3, 0.2, 0.1, 0.05],
+        v0=[0.0, 0.0, 0.0, 0.0],
+        a1=a1,
+        a2=a2,
+        f=zero_drift,
+        g=ship_g,
+        delta1=zero_disturbance,
+        delta2=zero_disturbance,
+    )
+    return Problem(agents, paper_graph(), Leader.sinusoid(0.2, 0.5, 1.0), paper_dead_zone(), name="case2")
+
+
+CASES = {"case1": case1, "case2": case2}

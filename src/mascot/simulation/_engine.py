@@ -1,0 +1,118 @@
+"""Packing of a (problem, controller) pair for the compiled kernel, and the per-plant layer.
+
+The plant functions f, g, delta1, delta2 are user code, so the small functions that call them
+(``rhs`` and ``derive``) are compiled once per distinct set of plant functions and process and
+kept in memory; the kernel, the controller pieces and the solver body they call are numba
+functions, the kernel ones cached on disk.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+
+import numba
+import numpy as np
+from numba import njit
+
+from ..control.scheme1 import Scheme1
+from ..problem.problem import Problem
+from ._kernels import GAIN_ROWS, MODE_EXACT, MODE_FILTERED, N_SIGNALS, closed_loop
+
+_LOCK = threading.Lock()
+_COMPILED: dict[tuple, tuple[Callable, Callable]] = {}
+
+
+def _jit(name: str, func: Callable) -> Callable:
+    if isinstance(func, numba.core.registry.CPUDispatcher):
+        return func
+    return njit(func)
+
+
+def plant_kernels(agents) -> tuple[Callable, Callable]:
+    """(rhs, derive) compiled for this set of plant functions (memoised per process)."""
+    key = (agents.f, agents.g, agents.delta1, agents.delta2)
+    with _LOCK:
+        if key in _COMPILED:
+            return _COMPILED[key]
+        f = _jit("f", agents.f)
+        g = _jit("g", agents.g)
+        d1 = _jit("delta1", agents.delta1)
+        d2 = _jit("delta2", agents.delta2)
+
+        @njit
+        def rhs(t, y, p, dy, sig, counters):
+            n = p[0]
+            x = y[0:n]
+            v = y[n : 2 * n]
+            fx = np.empty(n)
+            gx = np.empty(n)
+            d1x = np.empty(n)
+            d2x = np.empty(n)
+            fx[:] = f(x, v)
+            gx[:] = g(x, v)
+            d1x[:] = d1(t)
+            d2x[:] = d2(t)
+            closed_loop(t, y, fx, gx, d1x, d2x, p, dy, sig, counters)
+
+        @njit
+        def derive(times, states, p, signals, derivatives, counters):
+            for k in range(times.size):
+                rhs(times[k], states[k], p, derivatives[k], signals[k], counters)
+
+        _COMPILED[key] = (rhs, derive)
+        return rhs, derive
+
+
+def pack(problem: Problem, controller: Scheme1) -> tuple:
+    """The tuple of arrays and scalars that ``closed_loop`` unpacks."""
+    n = problem.n
+    basis = controller.basis
+    gains = controller.gains(n)
+    gain_matrix = np.ascontiguousarray(np.stack([gains[name] for name in GAIN_ROWS]))
+    breaks, slopes, offsets = problem.actuator.pieces()
+    indptr, indices, weights = problem.graph.csr
+    mode = MODE_EXACT if controller.alpha_dot == "exact" else MODE_FILTERED
+    return (
+        np.int64(n),
+        np.int64(basis.n_rules),
+        indptr,
+        indices,
+        weights,
+        np.ascontiguousarray(problem.graph.pinning, dtype=np.float64),
+        np.ascontiguousarray(problem.agents.a1, dtype=np.float64),
+        np.ascontiguousarray(problem.agents.a2, dtype=np.float64),
+        gain_matrix,
+        np.ascontiguousarray(basis.centres, dtype=np.float64),
+        np.ascontiguousarray(1.0 / basis.widths**2, dtype=np.float64),
+        problem.leader.packed(),
+        np.ascontiguousarray(np.tile(breaks, (n, 1)), dtype=np.float64).reshape(n, breaks.size),
+        np.ascontiguousarray(np.tile(slopes, (n, 1)), dtype=np.float64),
+        np.ascontiguousarray(np.tile(offsets, (n, 1)), dtype=np.float64),
+        float(controller.theta),
+        float(controller.tau),
+        np.int64(mode),
+        np.int64(controller.nussbaum.code),
+    )
+
+
+def initial_state(problem: Problem, controller: Scheme1, rhs: Callable, p: tuple) -> np.ndarray:
+    """y(0) = [x, v, kappa1, kappa2, W1, W2 (, alpha_f)]; alpha_f(0) = alpha(0), so no jump."""
+    n = problem.n
+    k1, k2, w1, w2 = controller.initial_adaptive_state(n)
+    parts = [problem.agents.x0, problem.agents.v0, k1, k2, w1.ravel(), w2.ravel()]
+    if controller.alpha_dot == "filtered":
+        parts.append(np.zeros(n))
+    y0 = np.ascontiguousarray(np.concatenate(parts), dtype=np.float64)
+    if controller.alpha_dot == "filtered":
+        sig = np.zeros((N_SIGNALS, n))
+        rhs(0.0, y0, p, np.empty_like(y0), sig, np.zeros(3))
+        alpha0 = sig[6]
+        # With alpha_f = 0 the signal alpha itself does not depend on alpha_f, so one call suffices.
+        y0[-n:] = alpha0
+    return y0
+
+
+def state_size(n: int, m: int, filtered: bool) -> int:
+    """Length of the state vector."""
+    return 4 * n + 2 * n * (m + 1) + (n if filtered else 0)

@@ -1,0 +1,223 @@
+"""Compiled explicit Runge-Kutta integrator with adaptive steps (Dormand-Prince 5(4), DOP853).
+
+The step-size control is SciPy's (``scipy.integrate.RK45`` / ``DOP853``): same tableaux, error
+norms, safety factor 0.9 and step factors in [0.2, 10]. Output on the requested grid is a cubic
+Hermite interpolation between accepted steps from the values and derivatives at both ends (both
+known after every step). The loop can pause after the first accepted step that passes
+``t_pause`` and be resumed with the same state, which gives exactly the step sequence of an
+uninterrupted run (used for progress bars).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from scipy.integrate._ivp import dop853_coefficients as _dop853
+
+# Status codes, shared with the Python side.
+RUNNING = 0
+SUCCESS = 1
+DIVERGED = 2
+STEP_TOO_SMALL = 3
+MAX_STEPS = 4
+STATUS_MESSAGES = {
+    RUNNING: "paused",
+    SUCCESS: "reached the end of the horizon",
+    DIVERGED: "diverged: a state became non-finite or exceeded max_abs_state",
+    STEP_TOO_SMALL: "the step size fell below the floating-point spacing of t (stiff or singular dynamics)",
+    MAX_STEPS: "the number of steps reached max_steps",
+}
+
+# Layout of the solver state array.
+ST_T, ST_H, ST_GRID, ST_STATUS, ST_STEPS, ST_REJECTED = range(6)
+
+
+def tableau(method: str):
+    """(A, B, C, E, E3, E5, error_order) of ``RK45`` or ``DOP853`` as float64 arrays."""
+    if method == "RK45":
+        a = np.array(
+            [
+                [0, 0, 0, 0, 0, 0],
+                [1 / 5, 0, 0, 0, 0, 0],
+                [3 / 40, 9 / 40, 0, 0, 0, 0],
+                [44 / 45, -56 / 15, 32 / 9, 0, 0, 0],
+                [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0, 0],
+                [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0],
+            ]
+        )
+        b = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
+        c = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1])
+        e = np.array([-71 / 57600, 0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
+        return a, b, c, e, np.zeros(7), np.zeros(7), 4
+    if method == "DOP853":
+        s = _dop853.N_STAGES
+        a = np.ascontiguousarray(_dop853.A[:s, :s], dtype=np.float64)
+        return (
+            a,
+            np.asarray(_dop853.B, dtype=np.float64),
+            np.asarray(_dop853.C[:s], dtype=np.float64),
+            np.zeros(s + 1),
+            np.asarray(_dop853.E3, dtype=np.float64),
+            np.asarray(_dop853.E5, dtype=np.float64),
+            7,
+        )
+    raise ValueError(f"method: unknown integrator {method!r}; choose 'RK45' or 'DOP853'")
+
+
+@njit(cache=False)
+def initial_step(rhs, t0, y0, f0, p, rtol, atol, order, t_span, counters):
+    """Hairer, Norsett & Wanner's starting step, as ``scipy.integrate._ivp.common.select_initial_step``."""
+    n = y0.size
+    d0 = 0.0
+    d1 = 0.0
+    for k in range(n):
+        scale = atol + abs(y0[k]) * rtol
+        d0 += (y0[k] / scale) ** 2
+        d1 += (f0[k] / scale) ** 2
+    d0 = math.sqrt(d0 / n)
+    d1 = math.sqrt(d1 / n)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    h0 = min(h0, t_span)
+    y1 = y0 + h0 * f0
+    f1 = np.empty(n)
+    rhs(t0 + h0, y1, p, f1, np.empty((0, 0)), counters)
+    d2 = 0.0
+    for k in range(n):
+        scale = atol + abs(y0[k]) * rtol
+        d2 += ((f1[k] - f0[k]) / scale) ** 2
+    d2 = math.sqrt(d2 / n) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / (order + 1))
+    return min(100 * h0, h1, t_span)
+
+
+@njit(cache=False)
+def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_steps, max_abs, counters):
+    """Integrate from st[ST_T] until t_end (or the first step past t_pause); y, fy updated in place.
+
+    ``out[k]`` receives the state at ``grid[k]`` for every grid time passed. ``tab`` is the
+    tuple returned by ``tableau``; DOP853 is recognised by its 12 stages.
+    """
+    a, b, c, e, e3, e5, err_order = tab
+    n_stages = b.size
+    dop853 = n_stages == 12
+    n = y.size
+    expo = -1.0 / (err_order + 1.0)
+    k = np.empty((n_stages + 1, n))
+    y_new = np.empty(n)
+    f_new = np.empty(n)
+    stage = np.empty(n)
+    empty_sig = np.empty((0, 0))
+    t = st[ST_T]
+    h = st[ST_H]
+    gi = int(st[ST_GRID])
+    steps = int(st[ST_STEPS])
+    rejected = int(st[ST_REJECTED])
+    status = RUNNING
+    while True:
+        if t >= t_end:
+            status = SUCCESS
+            break
+        if t > t_pause:
+            break
+        if max_steps > 0 and steps >= max_steps:
+            status = MAX_STEPS
+            break
+        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+        rejected_here = False
+        while True:
+            if h < min_step:
+                status = STEP_TOO_SMALL
+                break
+            t_new = t + h
+            if t_new >= t_end:
+                t_new = t_end
+            hh = t_new - t
+            for i in range(n):
+                k[0, i] = fy[i]
+            for s in range(1, n_stages):
+                for i in range(n):
+                    acc = 0.0
+                    for j in range(s):
+                        acc += a[s, j] * k[j, i]
+                    stage[i] = y[i] + hh * acc
+                rhs(t + c[s] * hh, stage, p, k[s], empty_sig, counters)
+            for i in range(n):
+                acc = 0.0
+                for j in range(n_stages):
+                    acc += b[j] * k[j, i]
+                y_new[i] = y[i] + hh * acc
+            rhs(t_new, y_new, p, f_new, empty_sig, counters)
+            for i in range(n):
+                k[n_stages, i] = f_new[i]
+            if dop853:
+                err5 = 0.0
+                err3 = 0.0
+                for i in range(n):
+                    scale = atol + max(abs(y[i]), abs(y_new[i])) * rtol
+                    a5 = 0.0
+                    a3 = 0.0
+                    for j in range(n_stages + 1):
+                        a5 += e5[j] * k[j, i]
+                        a3 += e3[j] * k[j, i]
+                    err5 += (a5 / scale) ** 2
+                    err3 += (a3 / scale) ** 2
+                if err5 == 0.0 and err3 == 0.0:
+                    err = 0.0
+                else:
+                    err = hh * err5 / math.sqrt((err5 + 0.01 * err3) * n)
+            else:
+                err = 0.0
+                for i in range(n):
+                    scale = atol + max(abs(y[i]), abs(y_new[i])) * rtol
+                    acc = 0.0
+                    for j in range(n_stages + 1):
+                        acc += e[j] * k[j, i]
+                    err += (hh * acc / scale) ** 2
+                err = math.sqrt(err / n)
+            if err < 1.0:
+                factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err**expo)
+                if rejected_here:
+                    factor = min(factor, 1.0)
+                h = hh * factor
+                break
+            # Also taken when err is NaN (a non-finite stage): shrink and retry.
+            if err == err:
+                h = hh * max(0.2, 0.9 * err**expo)
+            else:
+                h = hh * 0.2
+            rejected_here = True
+            rejected += 1
+        if status != RUNNING:
+            break
+        # Hermite interpolation onto every grid time in (t, t_new].
+        while gi < grid.size and grid[gi] <= t_new:
+            s = (grid[gi] - t) / hh
+            h00 = (1.0 + 2.0 * s) * (1.0 - s) ** 2
+            h10 = s * (1.0 - s) ** 2
+            h01 = s * s * (3.0 - 2.0 * s)
+            h11 = s * s * (s - 1.0)
+            for i in range(n):
+                out[gi, i] = h00 * y[i] + h10 * hh * fy[i] + h01 * y_new[i] + h11 * hh * f_new[i]
+            gi += 1
+        t = t_new
+        steps += 1
+        bad = False
+        for i in range(n):
+            y[i] = y_new[i]
+            fy[i] = f_new[i]
+            if not (abs(y_new[i]) <= max_abs):
+                bad = True
+        if bad:
+            status = DIVERGED
+            break
+    st[ST_T] = t
+    st[ST_H] = h
+    st[ST_GRID] = gi
+    st[ST_STATUS] = status
+    st[ST_STEPS] = steps
+    st[ST_REJECTED] = rejected

@@ -1,0 +1,202 @@
+"""``simulate``: the one entry point that integrates a closed loop."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .._validation import choice, finite_scalar
+from ..control.scheme1 import Controller, Scheme1
+from ..problem.problem import Problem
+from . import _solver
+from ._engine import initial_state, pack, plant_kernels
+from ._kernels import COUNTERS, N_SIGNALS, SIGNALS
+from .result import SimulationError, SimulationResult
+
+__all__ = ["SolverOptions", "simulate"]
+
+_STATUS_NAMES = {
+    _solver.SUCCESS: "success",
+    _solver.DIVERGED: "diverged",
+    _solver.STEP_TOO_SMALL: "step_too_small",
+    _solver.MAX_STEPS: "max_steps",
+}
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Adaptive-step integrator settings.
+
+    Parameters
+    ----------
+    method : {"RK45", "DOP853"}
+        Dormand-Prince 5(4) (as ``scipy.integrate.RK45``) or 8(5,3).
+    rtol, atol : float
+        Relative and absolute tolerances of the local error.
+    max_steps : int
+        Stop with status ``max_steps`` after this many accepted steps (0: no limit).
+    max_abs_state : float
+        Stop with status ``diverged`` when any state exceeds this in absolute value.
+    """
+
+    method: str = "RK45"
+    rtol: float = 1e-6
+    atol: float = 1e-9
+    max_steps: int = 5_000_000
+    max_abs_state: float = 1e10
+
+    def __post_init__(self) -> None:
+        choice("method", self.method, ("RK45", "DOP853"))
+        finite_scalar("rtol", self.rtol, positive_only=True)
+        finite_scalar("atol", self.atol, positive_only=True)
+        finite_scalar("max_abs_state", self.max_abs_state, positive_only=True)
+        if int(self.max_steps) != self.max_steps or self.max_steps < 0:
+            raise ValueError(f"max_steps: expected an integer >= 0, got {self.max_steps!r}")
+
+
+def _grid(t0: float, t1: float, saveat) -> np.ndarray:
+    if saveat is None:
+        saveat = 0.01
+    if np.ndim(saveat) == 0:
+        dt = finite_scalar("saveat", saveat, positive_only=True)
+        count = int(np.floor((t1 - t0) / dt + 1e-9)) + 1
+        grid = t0 + dt * np.arange(count)
+        if grid[-1] < t1 - 1e-12 * max(1.0, abs(t1)):
+            grid = np.append(grid, t1)
+        return grid
+    grid = np.asarray(saveat, dtype=np.float64).reshape(-1)
+    if grid.size == 0 or not np.all(np.isfinite(grid)):
+        raise ValueError("saveat: expected a non-empty array of finite times")
+    if np.any(np.diff(grid) <= 0) or grid[0] < t0 or grid[-1] > t1:
+        raise ValueError(f"saveat: times must increase strictly and lie in [t0, t1] = [{t0}, {t1}]")
+    return grid
+
+
+def simulate(
+    problem: Problem,
+    controller: Controller,
+    *,
+    t1: float,
+    t0: float = 0.0,
+    saveat=None,
+    solver: SolverOptions | None = None,
+    progress: bool = False,
+    throw: bool = False,
+) -> SimulationResult:
+    """Integrate the closed loop of ``problem`` under ``controller`` from t0 to t1.
+
+    Parameters
+    ----------
+    problem : Problem
+        Agents, graph, leader and actuator.
+    controller : Scheme1
+        The controller and its parameters (including the alpha-dot mode).
+    t1, t0 : float
+        Horizon (s).
+    saveat : float or array_like, optional
+        Output step (s, default 0.01) or explicit increasing output times in [t0, t1].
+    solver : SolverOptions, optional
+        Integrator settings (RK45, rtol 1e-6, atol 1e-9 by default).
+    progress : bool
+        Show a progress bar (the integration pauses and resumes without changing its steps).
+    throw : bool
+        Raise ``SimulationError`` (carrying the partial result) when the solve fails, instead of
+        returning a result whose ``status`` says so.
+
+    Returns
+    -------
+    SimulationResult
+        Signals on the output grid up to where the solve stopped, statistics and status.
+    """
+    if not isinstance(problem, Problem):
+        raise TypeError(f"problem: expected a Problem, got {type(problem).__name__}")
+    if not isinstance(controller, Scheme1):
+        raise TypeError(f"controller: expected a Scheme1 controller, got {type(controller).__name__}")
+    solver = SolverOptions() if solver is None else solver
+    if not isinstance(solver, SolverOptions):
+        raise TypeError(f"solver: expected SolverOptions, got {type(solver).__name__}")
+    t0 = finite_scalar("t0", t0)
+    t1 = finite_scalar("t1", t1)
+    if t1 <= t0:
+        raise ValueError(f"t1: must be greater than t0 = {t0}, got {t1}")
+    grid = _grid(t0, t1, saveat)
+
+    start = time.perf_counter()
+    rhs, derive = plant_kernels(problem.agents)
+    p = pack(problem, controller)
+    tab = _solver.tableau(solver.method)
+    counters = np.zeros(len(COUNTERS))
+    try:
+        y = initial_state(problem, controller, rhs, p)
+    except Exception as exc:  # numba typing errors on user plant functions land here
+        raise TypeError(f"agents: the plant functions could not be compiled or evaluated: {exc}") from exc
+    fy = np.empty_like(y)
+    rhs(t0, y, p, fy, np.empty((0, 0)), counters)
+    order = 5 if solver.method == "RK45" else 8
+    h0 = _solver.initial_step(rhs, t0, y, fy, p, solver.rtol, solver.atol, order - 1, t1 - t0, counters)
+    out = np.full((grid.size, y.size), np.nan)
+    st = np.array([t0, h0, 0.0, 0.0, 0.0, 0.0])
+    if grid[0] == t0:
+        out[0] = y
+        st[_solver.ST_GRID] = 1
+    args = (grid, out, p, tab, solver.rtol, solver.atol, int(solver.max_steps), solver.max_abs_state, counters)
+    # A zero-length call compiles the solver for this plant, so the compile time is reported apart.
+    _solver.advance(rhs, y, fy, st, t0, t0, *args)
+    st[_solver.ST_STATUS] = _solver.RUNNING
+    compile_time = time.perf_counter() - start
+
+    start = time.perf_counter()
+    pauses = np.linspace(t0, t1, 51)[1:] if progress else np.array([t1])
+    bar = _progress_bar(t1 - t0, problem, controller) if progress else None
+    for t_pause in pauses:
+        _solver.advance(rhs, y, fy, st, t1, t_pause, *args)
+        if bar is not None:
+            bar.update(min(st[_solver.ST_T], t1) - t0 - bar.n)
+        if st[_solver.ST_STATUS] != _solver.RUNNING:
+            break
+    if bar is not None:
+        bar.close()
+    solve_time = time.perf_counter() - start
+
+    status_code = int(st[_solver.ST_STATUS])
+    n_saved = int(st[_solver.ST_GRID])
+    t_out = grid[:n_saved]
+    states = out[:n_saved]
+    signals_arr = np.zeros((n_saved, N_SIGNALS, problem.n))
+    derivs = np.zeros_like(states)
+    derive(t_out, states, p, signals_arr, derivs, np.zeros(len(COUNTERS)))
+    signals = {name: np.ascontiguousarray(signals_arr[:, k, :]) for k, name in enumerate(SIGNALS)}
+
+    stats = {
+        "steps": int(st[_solver.ST_STEPS]),
+        "rejected_steps": int(st[_solver.ST_REJECTED]),
+        "t_final": float(st[_solver.ST_T]),
+        **{name: int(counters[k]) for k, name in enumerate(COUNTERS)},
+        "compile_time_s": compile_time,
+        "solve_time_s": solve_time,
+    }
+    status = _STATUS_NAMES[status_code]
+    message = _solver.STATUS_MESSAGES[status_code]
+    if status != "success":
+        message = f"{message} at t = {st[_solver.ST_T]:.6g} s"
+    attrs = {
+        "problem": problem.name,
+        "controller": controller.name,
+        "alpha_dot": controller.alpha_dot,
+        "nussbaum": type(controller.nussbaum).__name__,
+        "t0": t0,
+        "t1": t1,
+        **{f"solver_{k}": v for k, v in asdict(solver).items()},
+    }
+    result = SimulationResult(t_out, signals, states, status, message, stats, attrs)
+    if throw and not result.success:
+        raise SimulationError(message, result)
+    return result
+
+
+def _progress_bar(total: float, problem: Problem, controller: Controller):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=f"{problem.name}/{controller.name}", unit="s", leave=False)
