@@ -1,0 +1,32 @@
+"""Analysis of results: tracking metrics and the paper's theoretical quantities."""
+
+from .metrics import (
+    control_energy,
+    iae,
+    ise,
+    itae,
+    max_error_after,
+    peak_abs,
+    rms_last_third,
+    settling_time,
+    tracking_metrics,
+)
+from .theory import h_spectrum, lambda_max_h_inv, lambda_min_h, sigma, theory_summary, ultimate_bound
+
+__all__ = [
+    "control_energy",
+    "h_spectrum",
+    "iae",
+    "ise",
+    "itae",
+    "lambda_max_h_inv",
+    "lambda_min_h",
+    "max_error_after",
+    "peak_abs",
+    "rms_last_third",
+    "settling_time",
+    "sigma",
+    "theory_summary",
+    "tracking_metrics",
+    "ultimate_bound",
+]

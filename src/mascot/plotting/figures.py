@@ -1,0 +1,90 @@
+"""Figures of the paper, computed from simulation results only."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..simulation.result import SimulationResult  # noqa: E402
+
+__all__ = ["plot_signal", "paper_figures", "PAPER_FIGURES"]
+
+# (signal, y label, title) in the order of the paper's figures 3-9 (Case 1) and 10-16 (Case 2).
+PAPER_FIGURES = (
+    ("x", "position $x_i$", "Outputs $x_i$ and leader $x_d$"),
+    ("dx", "tracking error $x_i - x_d$", "Tracking errors"),
+    ("v", "velocity $v_i$ (1/s)", "Velocities $v_i$"),
+    ("alpha", r"virtual control $\alpha_i$ (1/s)", r"Virtual controls $\alpha_i$"),
+    ("u", "control input $u_i$", "Control inputs $u_i$"),
+    ("W1_norm", r"$\|\hat W_{i1}\|$", r"Norms of the first-layer weights $\hat W_{i1}$"),
+    ("W2_norm", r"$\|\hat W_{i2}\|$", r"Norms of the second-layer weights $\hat W_{i2}$"),
+)
+_LABELS = {name: (ylabel, title) for name, ylabel, title in PAPER_FIGURES}
+
+
+def plot_signal(result: SimulationResult, name: str, ax=None, *, title: str | None = None):
+    """Plot one signal of every agent against time; ``x`` also gets the leader, dashed.
+
+    A signal whose peak exceeds 1000 times its median magnitude (for example u through the
+    dead-zone transient) is drawn on a symmetric-log axis, and the label says so.
+    """
+    if not isinstance(result, SimulationResult):
+        raise TypeError(f"result: expected a SimulationResult, got {type(result).__name__}")
+    values = result[name]
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7.0, 4.0), layout="constrained")
+    for i in range(values.shape[1]):
+        ax.plot(result.t, values[:, i], lw=1.2, label=f"follower {i + 1}")
+    if name == "x":
+        ax.plot(result.t, result["x_d"][:, 0], "k--", lw=1.4, label="leader $x_d$")
+    ylabel, default_title = _LABELS.get(name, (name, name))
+    finite = np.abs(values[np.isfinite(values)])
+    if finite.size and finite.max() > 1e3 * max(np.median(finite), 1e-12):
+        # Linear up to the decade of the typical magnitude, logarithmic beyond it.
+        typical = max(float(np.percentile(finite, 90)), 1e-6)
+        ax.set_yscale("symlog", linthresh=10.0 ** np.ceil(np.log10(typical)))
+        ylabel += " (symlog)"
+    ax.set_xlabel("time $t$ (s)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title or default_title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8, ncols=2)
+    ax.set_xlim(result.t[0], result.t[-1])
+    return ax
+
+
+def paper_figures(
+    result: SimulationResult,
+    out_dir: str | Path,
+    *,
+    first_number: int,
+    label: str,
+    formats: Sequence[str] = ("png",),
+) -> list[Path]:
+    """Write the paper's seven figures for one case, numbered from ``first_number``.
+
+    Returns the written paths; files are named ``fig<NN>_<signal>.<format>``.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for fmt in formats:
+        if fmt not in ("png", "pdf", "svg"):
+            raise ValueError(f"formats: unknown figure format {fmt!r}; choose png, pdf or svg")
+    paths = []
+    status = "" if result.success else f" [stopped: {result.status} at t = {result.t[-1]:.3g} s]"
+    for k, (name, _, title) in enumerate(PAPER_FIGURES):
+        number = first_number + k
+        fig, ax = plt.subplots(figsize=(7.0, 4.0), layout="constrained")
+        plot_signal(result, name, ax, title=f"Fig. {number} ({label}): {title}{status}")
+        for fmt in formats:
+            path = out_dir / f"fig{number:02d}_{name}.{fmt}"
+            fig.savefig(path, dpi=130)
+            paths.append(path)
+        plt.close(fig)
+    return paths
