@@ -1,0 +1,124 @@
+"""The simulator on the paper's cases: the issue's bars, and the solver's behaviour."""
+
+import numpy as np
+import pytest
+
+import mascot
+from mascot.analysis import max_error_after, settling_time
+from mascot.testing import reference_simulate
+
+
+def test_case1_reproduces_the_paper(case1_exact):
+    r = case1_exact
+    assert r.success and r.t[-1] == 30.0
+    # A large error in the first 2 s (the dead-zone transient)...
+    assert np.abs(r.dx[r.t <= 2.0]).max() > 0.1
+    # ...then every error enters a small band by about 2 s and stays there.
+    assert np.all(settling_time(r, band=0.05) < 2.5)
+    assert np.all(max_error_after(r, t_start=10.0) < 0.02)
+    assert r.stats["alpha_dot_failures"] == 0
+
+
+def test_case1_matches_the_independent_reference(case1_exact):
+    ref = reference_simulate(mascot.case1(), mascot.paper_controller(), 30.0, t_eval=case1_exact.t[::10])
+    assert ref.status == 0
+    err = np.abs(ref.y[:4].T - case1_exact.x[::10])
+    assert err.max() < 1e-3, err.max(axis=0)
+
+
+def test_case2_converges_and_its_input_is_large(case2_exact):
+    r = case2_exact
+    assert r.success and r.t[-1] == 30.0
+    assert np.all(max_error_after(r, t_start=10.0) < 0.02)
+    # The ship's input gain is 0.011, so the control is large: report, do not hide.
+    assert np.all(np.isfinite(r.u)) and np.abs(r.u).max() > 1e4
+
+
+def test_case2_matches_the_reference_over_the_transient():
+    r = mascot.simulate(mascot.case2(), mascot.paper_controller(), t1=8.0, saveat=0.05)
+    ref = reference_simulate(mascot.case2(), mascot.paper_controller(), 8.0, t_eval=r.t)
+    assert np.abs(ref.y[:4].T - r.x).max() < 1e-3
+
+
+def test_filtered_alpha_dot_also_tracks():
+    r = mascot.simulate(mascot.case1(), mascot.paper_controller("filtered", tau=0.01), t1=30.0, saveat=0.05)
+    assert r.success
+    assert np.all(max_error_after(r, t_start=10.0) < 0.02)
+    assert r.attrs["alpha_dot"] == "filtered"
+
+
+def test_mixed_control_directions_track():
+    problem = mascot.case1(a1=1.5 * np.array([1, -1, 1, 1]), a2=2.0 * np.array([1, 1, -1, 1]))
+    r = mascot.simulate(problem, mascot.paper_controller(), t1=30.0, saveat=0.05)
+    assert r.success
+    assert np.all(max_error_after(r, t_start=10.0) < 0.1)
+
+
+def test_divergence_stops_with_status_and_keeps_the_partial_result():
+    solver = mascot.SolverOptions(max_abs_state=5.0)
+    r = mascot.simulate(mascot.case1(), mascot.paper_controller(), t1=30.0, solver=solver)
+    assert r.status == "diverged" and not r.success
+    assert "diverged" in r.message
+    assert 0 < r.t[-1] < 30.0 and r.t.size == r.x.shape[0] == r.states.shape[0]
+    assert np.all(np.isfinite(r.x))
+    with pytest.raises(mascot.SimulationError, match="diverged") as info:
+        mascot.simulate(mascot.case1(), mascot.paper_controller(), t1=30.0, solver=solver, throw=True)
+    np.testing.assert_array_equal(info.value.result.x, r.x)
+
+
+def test_max_steps_stops_with_status():
+    r = mascot.simulate(mascot.case1(), mascot.paper_controller(), t1=30.0, solver=mascot.SolverOptions(max_steps=50))
+    assert r.status == "max_steps" and r.stats["steps"] == 50 and r.t[-1] < 30.0
+
+
+def test_progress_bar_pauses_do_not_change_the_steps():
+    plain = mascot.simulate(mascot.case1(), mascot.paper_controller(), t1=5.0)
+    shown = mascot.simulate(mascot.case1(), mascot.paper_controller(), t1=5.0, progress=True)
+    np.testing.assert_array_equal(plain.states, shown.states)
+    assert plain.stats["steps"] == shown.stats["steps"]
+
+
+def test_dop853_agrees_with_rk45():
+    a = mascot.simulate(mascot.case1(), mascot.paper_controller(), t1=10.0, saveat=0.1)
+    solver = mascot.SolverOptions(method="DOP853", rtol=1e-8, atol=1e-10)
+    b = mascot.simulate(mascot.case1(), mascot.paper_controller(), t1=10.0, saveat=0.1, solver=solver)
+    assert b.success and np.abs(a.x - b.x).max() < 1e-3
+
+
+def test_saveat_array_and_statistics():
+    times = np.array([0.0, 0.5, 1.25, 2.0])
+    r = mascot.simulate(mascot.case1(), mascot.paper_controller(), t1=2.0, saveat=times)
+    np.testing.assert_array_equal(r.t, times)
+    np.testing.assert_array_equal(r.x[0], [0.25, 0.15, 0.1, 0.35])
+    assert r.stats["nfev"] >= 6 * r.stats["steps"]
+    assert r.stats["compile_time_s"] >= 0 and r.stats["solve_time_s"] > 0
+
+
+@pytest.mark.parametrize("name", ["kappa2sin", "kappacossqrt"])
+def test_other_nussbaum_functions_run(name):
+    from dataclasses import replace
+
+    controller = replace(mascot.paper_controller(), nussbaum=mascot.nussbaum(name))
+    r = mascot.simulate(mascot.case1(), controller, t1=2.0)
+    assert r.status in ("success", "diverged", "step_too_small")
+    assert r.attrs["nussbaum"] == type(controller.nussbaum).__name__
+
+
+def test_fault_free_actuator_tracks():
+    from dataclasses import replace
+
+    problem = replace(mascot.case1(), actuator=mascot.NoFault())
+    r = mascot.simulate(problem, mascot.paper_controller(), t1=15.0, saveat=0.05)
+    assert r.success and np.all(max_error_after(r, t_start=10.0) < 0.02)
+
+
+def test_user_defined_heterogeneous_problem_on_a_star():
+    gain = np.array([1.0, 2.0, 0.5])
+
+    def f(x, v):
+        return -gain * x
+
+    agents = mascot.Agents(x0=[0.1, -0.2, 0.3], v0=0.0, a1=[1.0, 1.0, -1.0], a2=2.0, f=f)
+    problem = mascot.Problem(agents, mascot.Graph.star(3), mascot.Leader.constant(0.5), name="star")
+    r = mascot.simulate(problem, mascot.paper_controller(), t1=10.0)
+    assert r.success and np.abs(r.dx[-1]).max() < 0.05
