@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
-from scipy.integrate import cumulative_trapezoid
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.integrate import cumulative_trapezoid
 
 import mascot
 from mascot import DeadZone
@@ -16,7 +16,9 @@ num = st.floats(-50, 50, allow_nan=False)
 
 
 @settings(max_examples=300, deadline=None)
-@given(c0=num, k=st.floats(-5, 5), beta=num, r=num, omega=st.floats(0.1, 3), br=st.floats(0.01, 1), bl=st.floats(0.01, 1))
+@given(
+    c0=num, k=st.floats(-5, 5), beta=num, r=num, omega=st.floats(0.1, 3), br=st.floats(0.01, 1), bl=st.floats(0.01, 1)
+)
 def test_solve_alpha_dot_finds_a_root_and_it_is_unique_when_monotone(c0, k, beta, r, omega, br, bl):
     pieces = DeadZone(omega, br, bl).pieces()
     y, ambiguous, failed = solve_alpha_dot(c0, k, beta, r, *pieces)

@@ -30,9 +30,7 @@ def sigma(graph: Graph, controller: Scheme1) -> float:
     """Eq. (48): min_i {2 rho_i1 / lambda_max(H^-1), 2 rho_i2, gamma_i1 eta_i1, gamma_i2 eta_i2}."""
     g = controller.gains(graph.n)
     lam = lambda_max_h_inv(graph)
-    candidates = np.concatenate(
-        [2 * g["rho1"] / lam, 2 * g["rho2"], g["gamma1"] * g["eta1"], g["gamma2"] * g["eta2"]]
-    )
+    candidates = np.concatenate([2 * g["rho1"] / lam, 2 * g["rho2"], g["gamma1"] * g["eta1"], g["gamma2"] * g["eta2"]])
     return float(candidates.min())
 
 

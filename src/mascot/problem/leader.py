@@ -48,7 +48,9 @@ class Leader:
             )
 
     @classmethod
-    def sinusoid(cls, offset: float = 0.0, amplitude: float = 1.0, frequency: float = 1.0, phase: float = 0.0) -> Leader:
+    def sinusoid(
+        cls, offset: float = 0.0, amplitude: float = 1.0, frequency: float = 1.0, phase: float = 0.0
+    ) -> Leader:
         """x_d = offset + amplitude sin(frequency t + phase); the paper's is ``sinusoid(0.2, 0.5)``."""
         return cls([offset], [amplitude], [frequency], [phase])
 

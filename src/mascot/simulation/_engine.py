@@ -17,7 +17,7 @@ from numba import njit
 
 from ..control.scheme1 import Scheme1
 from ..problem.problem import Problem
-from ._kernels import GAIN_ROWS, MODE_EXACT, MODE_FILTERED, N_SIGNALS, closed_loop
+from ._kernels import GAIN_ROWS, MODE_EXACT, MODE_FILTERED, N_SIGNALS, SIGNALS, closed_loop
 
 _LOCK = threading.Lock()
 _COMPILED: dict[tuple, tuple[Callable, Callable]] = {}
@@ -96,21 +96,21 @@ def pack(problem: Problem, controller: Scheme1) -> tuple:
     )
 
 
-def initial_state(problem: Problem, controller: Scheme1, rhs: Callable, p: tuple) -> np.ndarray:
-    """y(0) = [x, v, kappa1, kappa2, W1, W2 (, alpha_f)]; alpha_f(0) = alpha(0), so no jump."""
-    n = problem.n
-    k1, k2, w1, w2 = controller.initial_adaptive_state(n)
+def initial_state(problem: Problem, controller: Scheme1) -> np.ndarray:
+    """y(0) = [x, v, kappa1, kappa2, W1, W2 (, alpha_f)]; alpha_f is set by ``start_filter``."""
+    k1, k2, w1, w2 = controller.initial_adaptive_state(problem.n)
     parts = [problem.agents.x0, problem.agents.v0, k1, k2, w1.ravel(), w2.ravel()]
     if controller.alpha_dot == "filtered":
-        parts.append(np.zeros(n))
-    y0 = np.ascontiguousarray(np.concatenate(parts), dtype=np.float64)
-    if controller.alpha_dot == "filtered":
-        sig = np.zeros((N_SIGNALS, n))
-        rhs(0.0, y0, p, np.empty_like(y0), sig, np.zeros(3))
-        alpha0 = sig[6]
-        # With alpha_f = 0 the signal alpha itself does not depend on alpha_f, so one call suffices.
-        y0[-n:] = alpha0
-    return y0
+        parts.append(np.zeros(problem.n))
+    return np.ascontiguousarray(np.concatenate(parts), dtype=np.float64)
+
+
+def start_filter(t0: float, y0: np.ndarray, n: int, rhs: Callable, p: tuple) -> None:
+    """Set alpha_f(t0) = alpha(t0) in place, so that the filtered alpha' starts without a jump."""
+    sig = np.zeros((N_SIGNALS, n))
+    # alpha does not depend on alpha_f, so one evaluation gives it.
+    rhs(t0, y0, p, np.empty_like(y0), sig, np.zeros(3))
+    y0[-n:] = sig[SIGNALS.index("alpha")]
 
 
 def state_size(n: int, m: int, filtered: bool) -> int:

@@ -148,8 +148,27 @@ def closed_loop(t, y, fx, gx, d1, d2, p, dy, sig, counters):
     ``fx, gx, d1, d2``: the plant terms f, g, delta1, delta2 at (t, y), shape (n,).
     ``p``: the packed problem (see ``_engine.pack``). Writes dy; writes sig when it has rows.
     """
-    (n, m, indptr, indices, weights, pin, a1, a2, gains, centres, inv_var, leader,
-     act_breaks, act_slopes, act_offsets, theta, tau, mode, nuss_code) = p
+    (
+        n,
+        m,
+        indptr,
+        indices,
+        weights,
+        pin,
+        a1,
+        a2,
+        gains,
+        centres,
+        inv_var,
+        leader,
+        act_breaks,
+        act_slopes,
+        act_offsets,
+        theta,
+        tau,
+        mode,
+        nuss_code,
+    ) = p
     m1 = m + 1
     x = y[0:n]
     v = y[n : 2 * n]

@@ -5,13 +5,14 @@ from __future__ import annotations
 import time
 from dataclasses import asdict, dataclass
 
+import numba
 import numpy as np
 
 from .._validation import choice, finite_scalar
 from ..control.scheme1 import Controller, Scheme1
 from ..problem.problem import Problem
 from . import _solver
-from ._engine import initial_state, pack, plant_kernels
+from ._engine import initial_state, pack, plant_kernels, start_filter
 from ._kernels import COUNTERS, N_SIGNALS, SIGNALS
 from .result import SimulationError, SimulationResult
 
@@ -128,12 +129,15 @@ def simulate(
     p = pack(problem, controller)
     tab = _solver.tableau(solver.method)
     counters = np.zeros(len(COUNTERS))
-    try:
-        y = initial_state(problem, controller, rhs, p)
-    except Exception as exc:  # numba typing errors on user plant functions land here
-        raise TypeError(f"agents: the plant functions could not be compiled or evaluated: {exc}") from exc
+    y = initial_state(problem, controller)
     fy = np.empty_like(y)
-    rhs(t0, y, p, fy, np.empty((0, 0)), counters)
+    try:
+        rhs(t0, y, p, fy, np.empty((0, 0)), counters)
+    except numba.core.errors.NumbaError as exc:
+        raise TypeError(f"agents: the plant functions could not be compiled by numba: {exc}") from exc
+    if controller.alpha_dot == "filtered":
+        start_filter(t0, y, problem.n, rhs, p)
+        rhs(t0, y, p, fy, np.empty((0, 0)), counters)
     order = 5 if solver.method == "RK45" else 8
     h0 = _solver.initial_step(rhs, t0, y, fy, p, solver.rtol, solver.atol, order - 1, t1 - t0, counters)
     out = np.full((grid.size, y.size), np.nan)

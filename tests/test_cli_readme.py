@@ -1,0 +1,62 @@
+"""The command line and the README's example (so it cannot rot)."""
+
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from mascot.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_readme_python_example_runs():
+    text = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert blocks, "README has no python example"
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), {})
+
+
+def test_readme_quick_start_commands_match_ci():
+    text = (ROOT / "README.md").read_text()
+    quick = text.split("## Quick start", 1)[1].split("```", 2)[1]
+    assert "mascot reproduce --out out" in quick
+    assert "python -m pytest" in quick
+    assert "python -m pytest" in (ROOT / ".ci" / "run").read_text()
+
+
+def test_run_writes_every_artefact(tmp_path, capsys):
+    code = main(["run", "case1", "--t1", "3", "--out", str(tmp_path), "--no-progress", "--formats", "png,pdf"])
+    assert code == 0
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {"metrics.json", "results.nc", "summary.md", "fig03_x.png", "fig09_W2_norm.pdf"} <= names
+    report = json.loads((tmp_path / "metrics.json").read_text())
+    assert report["status"] == "success" and len(report["metrics"]["agents"]) == 4
+    assert "| worst |" in (tmp_path / "summary.md").read_text()
+    assert "wrote" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["run", "case3", "--out", "x"], "invalid choice: 'case3'"),
+        (["run", "case1", "--alpha-dot", "implicit", "--out", "x"], "invalid choice: 'implicit'"),
+        (["run", "case1", "--t1", "-1", "--out", "x"], "expected a finite number > 0"),
+        (["run", "case1", "--formats", "gif", "--out", "x"], "unknown figure format 'gif'"),
+        (["reproduce"], "the following arguments are required: --out"),
+    ],
+)
+def test_cli_rejects_bad_arguments(argv, message, capsys):
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    assert info.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_help_is_available_from_the_entry_point():
+    out = subprocess.run([sys.executable, "-m", "mascot.cli", "--help"], capture_output=True, text=True, check=True)
+    assert "reproduce" in out.stdout and "run" in out.stdout
