@@ -2,13 +2,14 @@
 
 import numpy as np
 
-from mascot.simulation._engine import pack, plant_kernels
+from mascot.simulation._engine import pack
 from mascot.simulation._kernels import N_SIGNALS, SIGNALS
+from mascot.simulation._plant import plant_kernels
 
 
 def evaluate(problem, controller, t, y):
     """(dy, signals dict) of the compiled kernel at one (t, y)."""
-    rhs, _ = plant_kernels(problem.agents)
+    rhs = plant_kernels(problem.agents).rhs
     p = pack(problem, controller)
     dy = np.empty_like(y)
     sig = np.zeros((N_SIGNALS, problem.n))

@@ -1,67 +1,14 @@
-"""Packing of a (problem, controller) pair for the compiled kernel, and the per-plant layer.
-
-The plant functions f, g, delta1, delta2 are user code, so the small functions that call them
-(``rhs`` and ``derive``) are compiled once per distinct set of plant functions and process and
-kept in memory; the kernel, the controller pieces and the solver body they call are numba
-functions, the kernel ones cached on disk.
-"""
+"""Packing of a (problem, controller) pair for the compiled kernel, and its initial state."""
 
 from __future__ import annotations
 
-import threading
 from collections.abc import Callable
 
-import numba
 import numpy as np
-from numba import njit
 
 from ..control.scheme1 import Scheme1
 from ..problem.problem import Problem
-from ._kernels import GAIN_ROWS, MODE_EXACT, MODE_FILTERED, N_SIGNALS, SIGNALS, closed_loop
-
-_LOCK = threading.Lock()
-_COMPILED: dict[tuple, tuple[Callable, Callable]] = {}
-
-
-def _jit(name: str, func: Callable) -> Callable:
-    if isinstance(func, numba.core.registry.CPUDispatcher):
-        return func
-    return njit(func)
-
-
-def plant_kernels(agents) -> tuple[Callable, Callable]:
-    """(rhs, derive) compiled for this set of plant functions (memoised per process)."""
-    key = (agents.f, agents.g, agents.delta1, agents.delta2)
-    with _LOCK:
-        if key in _COMPILED:
-            return _COMPILED[key]
-        f = _jit("f", agents.f)
-        g = _jit("g", agents.g)
-        d1 = _jit("delta1", agents.delta1)
-        d2 = _jit("delta2", agents.delta2)
-
-        @njit
-        def rhs(t, y, p, dy, sig, counters):
-            n = p[0]
-            x = y[0:n]
-            v = y[n : 2 * n]
-            fx = np.empty(n)
-            gx = np.empty(n)
-            d1x = np.empty(n)
-            d2x = np.empty(n)
-            fx[:] = f(x, v)
-            gx[:] = g(x, v)
-            d1x[:] = d1(t)
-            d2x[:] = d2(t)
-            closed_loop(t, y, fx, gx, d1x, d2x, p, dy, sig, counters)
-
-        @njit
-        def derive(times, states, p, signals, derivatives, counters):
-            for k in range(times.size):
-                rhs(times[k], states[k], p, derivatives[k], signals[k], counters)
-
-        _COMPILED[key] = (rhs, derive)
-        return rhs, derive
+from ._kernels import GAIN_ROWS, MODE_EXACT, MODE_FILTERED, N_SIGNALS, SIGNALS, WORK_ROWS
 
 
 def pack(problem: Problem, controller: Scheme1) -> tuple:
@@ -93,6 +40,7 @@ def pack(problem: Problem, controller: Scheme1) -> tuple:
         float(controller.tau),
         np.int64(mode),
         np.int64(controller.nussbaum.code),
+        np.zeros((WORK_ROWS, max(n, basis.n_rules))),
     )
 
 

@@ -44,6 +44,9 @@ GAIN_ROWS = ("rho1", "rho2", "gamma1", "gamma2", "eta1", "eta2", "eps1", "eps2")
 # stages included).
 COUNTERS = ("nfev", "alpha_dot_ambiguous", "alpha_dot_failures")
 
+# Rows of the scratch workspace (the last entry of the packed problem).
+WORK_ROWS = 9
+
 MODE_EXACT = 0
 MODE_FILTERED = 1
 
@@ -146,7 +149,8 @@ def closed_loop(t, y, fx, gx, d1, d2, p, dy, sig, counters):
     """Evaluate the Scheme 1 closed loop at (t, y).
 
     ``fx, gx, d1, d2``: the plant terms f, g, delta1, delta2 at (t, y), shape (n,).
-    ``p``: the packed problem (see ``_engine.pack``). Writes dy; writes sig when it has rows.
+    ``p``: the packed problem (see ``_engine.pack``); its last entry is a scratch workspace, so
+    no array is allocated per call. Writes dy; writes sig when it has rows.
     """
     (
         n,
@@ -168,6 +172,7 @@ def closed_loop(t, y, fx, gx, d1, d2, p, dy, sig, counters):
         tau,
         mode,
         nuss_code,
+        work,
     ) = p
     m1 = m + 1
     x = y[0:n]
@@ -180,15 +185,15 @@ def closed_loop(t, y, fx, gx, d1, d2, p, dy, sig, counters):
     xd, xd1, xd2 = leader_eval(t, leader)
     counters[0] += 1.0
 
-    xdot = np.empty(n)
+    xdot = work[4, :n]
     for i in range(n):
         xdot[i] = a1[i] * v[i] + fx[i] + d1[i]
         dy[i] = xdot[i]
 
-    logit = np.empty(m)
-    phi = np.empty(m)
-    dlog = np.empty(m)
-    vlog = np.empty(m)
+    logit = work[5, :m]
+    phi = work[6, :m]
+    dlog = work[7, :m]
+    vlog = work[8, :m]
     write_sig = sig.shape[0] > 0
     for i in range(n):
         rho1 = gains[0, i]

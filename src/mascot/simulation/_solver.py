@@ -6,6 +6,10 @@ Hermite interpolation between accepted steps from the values and derivatives at 
 known after every step). The loop can pause after the first accepted step that passes
 ``t_pause`` and be resumed with the same state, which gives exactly the step sequence of an
 uninterrupted run (used for progress bars).
+
+``initial_step`` and ``advance`` are written with the right-hand side ``rhs`` as their first
+parameter but are never compiled from here: ``_plant.py`` compiles them per plant with ``rhs``
+bound as a global, which lets numba inline it and cache the result on disk.
 """
 
 from __future__ import annotations
@@ -13,7 +17,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 from scipy.integrate._ivp import dop853_coefficients as _dop853
 
 # Status codes, shared with the Python side.
@@ -66,7 +69,6 @@ def tableau(method: str):
     raise ValueError(f"method: unknown integrator {method!r}; choose 'RK45' or 'DOP853'")
 
 
-@njit(cache=False)
 def initial_step(rhs, t0, y0, f0, p, rtol, atol, order, t_span, counters):
     """Hairer, Norsett & Wanner's starting step, as ``scipy.integrate._ivp.common.select_initial_step``."""
     n = y0.size
@@ -95,7 +97,6 @@ def initial_step(rhs, t0, y0, f0, p, rtol, atol, order, t_span, counters):
     return min(100 * h0, h1, t_span)
 
 
-@njit(cache=False)
 def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_steps, max_abs, counters):
     """Integrate from st[ST_T] until t_end (or the first step past t_pause); y, fy updated in place.
 

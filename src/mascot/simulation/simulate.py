@@ -12,8 +12,9 @@ from .._validation import choice, finite_scalar
 from ..control.scheme1 import Controller, Scheme1
 from ..problem.problem import Problem
 from . import _solver
-from ._engine import initial_state, pack, plant_kernels, start_filter
+from ._engine import initial_state, pack, start_filter
 from ._kernels import COUNTERS, N_SIGNALS, SIGNALS
+from ._plant import plant_kernels
 from .result import SimulationError, SimulationResult
 
 __all__ = ["SolverOptions", "simulate"]
@@ -125,7 +126,8 @@ def simulate(
     grid = _grid(t0, t1, saveat)
 
     start = time.perf_counter()
-    rhs, derive = plant_kernels(problem.agents)
+    kernels = plant_kernels(problem.agents)
+    rhs = kernels.rhs
     p = pack(problem, controller)
     tab = _solver.tableau(solver.method)
     counters = np.zeros(len(COUNTERS))
@@ -139,7 +141,7 @@ def simulate(
         start_filter(t0, y, problem.n, rhs, p)
         rhs(t0, y, p, fy, np.empty((0, 0)), counters)
     order = 5 if solver.method == "RK45" else 8
-    h0 = _solver.initial_step(rhs, t0, y, fy, p, solver.rtol, solver.atol, order - 1, t1 - t0, counters)
+    h0 = kernels.initial_step(t0, y, fy, p, solver.rtol, solver.atol, order - 1, t1 - t0, counters)
     out = np.full((grid.size, y.size), np.nan)
     st = np.array([t0, h0, 0.0, 0.0, 0.0, 0.0])
     if grid[0] == t0:
@@ -147,7 +149,7 @@ def simulate(
         st[_solver.ST_GRID] = 1
     args = (grid, out, p, tab, solver.rtol, solver.atol, int(solver.max_steps), solver.max_abs_state, counters)
     # A zero-length call compiles the solver for this plant, so the compile time is reported apart.
-    _solver.advance(rhs, y, fy, st, t0, t0, *args)
+    kernels.advance(y, fy, st, t0, t0, *args)
     st[_solver.ST_STATUS] = _solver.RUNNING
     compile_time = time.perf_counter() - start
 
@@ -155,7 +157,7 @@ def simulate(
     pauses = np.linspace(t0, t1, 51)[1:] if progress else np.array([t1])
     bar = _progress_bar(t1 - t0, problem, controller) if progress else None
     for t_pause in pauses:
-        _solver.advance(rhs, y, fy, st, t1, t_pause, *args)
+        kernels.advance(y, fy, st, t1, t_pause, *args)
         if bar is not None:
             bar.update(min(st[_solver.ST_T], t1) - t0 - bar.n)
         if st[_solver.ST_STATUS] != _solver.RUNNING:
@@ -170,7 +172,7 @@ def simulate(
     states = out[:n_saved]
     signals_arr = np.zeros((n_saved, N_SIGNALS, problem.n))
     derivs = np.zeros_like(states)
-    derive(t_out, states, p, signals_arr, derivs, np.zeros(len(COUNTERS)))
+    kernels.derive(t_out, states, p, signals_arr, derivs, np.zeros(len(COUNTERS)))
     signals = {name: np.ascontiguousarray(signals_arr[:, k, :]) for k, name in enumerate(SIGNALS)}
 
     stats = {
@@ -179,6 +181,7 @@ def simulate(
         "t_final": float(st[_solver.ST_T]),
         **{name: int(counters[k]) for k, name in enumerate(COUNTERS)},
         "compile_time_s": compile_time,
+        "cached_on_disk": kernels.cached_on_disk,
         "solve_time_s": solve_time,
     }
     status = _STATUS_NAMES[status_code]
