@@ -9,20 +9,28 @@ Run by hand: ``python bench/case1.py [--repeat N]``. The baseline is
 from __future__ import annotations
 
 import argparse
+import os
 import platform
+import tempfile
 import time
 
 import numpy as np
-
-import mascot
-from mascot.testing import reference_simulate
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5, help="warm mascot runs (the best is kept)")
     parser.add_argument("--t1", type=float, default=30.0)
+    parser.add_argument("--cold", action="store_true", help="start from empty numba and mascot caches")
     args = parser.parse_args()
+    if args.cold:
+        # Must be set before numba is imported.
+        folder = tempfile.mkdtemp(prefix="mascot-bench-")
+        os.environ["NUMBA_CACHE_DIR"] = os.path.join(folder, "numba")
+        os.environ["MASCOT_CACHE_DIR"] = os.path.join(folder, "mascot")
+
+    import mascot
+    from mascot.testing import reference_simulate
 
     problem, controller = mascot.case1(), mascot.paper_controller("exact")
     solver = mascot.SolverOptions(method="RK45", rtol=1e-6, atol=1e-9)
@@ -54,7 +62,8 @@ def main() -> None:
     print(f"| mascot, warm (best of {args.repeat}) | {best:.3f} | {result.stats['steps']} | {result.stats['nfev']} |")
     print(f"| mascot, last warm run, solver loop only | {result.stats['solve_time_s']:.3f} | | |")
     print()
-    print(f"compile time (first call, reported by simulate): {first.stats['compile_time_s']:.2f} s")
+    caches = "empty caches (--cold)" if args.cold else "caches as found"
+    print(f"compile time (first call, {caches}, reported by simulate): {first.stats['compile_time_s']:.2f} s")
     print(f"max |x_mascot - x_baseline| over the horizon: {agree:.2e}")
     print(f"speedup: {baseline / best:.1f}")
 

@@ -94,14 +94,25 @@ def test_saveat_array_and_statistics():
     assert r.stats["compile_time_s"] >= 0 and r.stats["solve_time_s"] > 0
 
 
-@pytest.mark.parametrize("name", ["kappa2sin", "kappacossqrt"])
-def test_other_nussbaum_functions_run(name):
+def test_kappa_cos_sqrt_nussbaum_tracks_case1():
     from dataclasses import replace
 
-    controller = replace(mascot.paper_controller(), nussbaum=mascot.nussbaum(name))
-    r = mascot.simulate(mascot.case1(), controller, t1=2.0)
-    assert r.status in ("success", "diverged", "step_too_small")
-    assert r.attrs["nussbaum"] == type(controller.nussbaum).__name__
+    controller = replace(mascot.paper_controller(), nussbaum=mascot.nussbaum("kappacossqrt"))
+    r = mascot.simulate(mascot.case1(), controller, t1=30.0, saveat=0.05)
+    assert r.success and r.attrs["nussbaum"] == "KappaCosSqrt"
+    assert np.all(max_error_after(r, t_start=10.0) < 0.02)
+
+
+def test_a_singular_run_stops_with_status_and_keeps_its_trajectory():
+    """With N = k^2 sin k on Case 1 the step size collapses at t = 0.376 s: say so, keep the rest."""
+    from dataclasses import replace
+
+    controller = replace(mascot.paper_controller(), nussbaum=mascot.nussbaum("kappa2sin"))
+    r = mascot.simulate(mascot.case1(), controller, t1=30.0)
+    assert r.status == "step_too_small" and "step size" in r.message
+    assert 0.3 < r.stats["t_final"] < 0.45
+    assert r.t[-1] <= r.stats["t_final"] and r.t.size == int(r.t[-1] / 0.01 + 1.5)
+    assert np.all(np.isfinite(r.x))
 
 
 def test_fault_free_actuator_tracks():

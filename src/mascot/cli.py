@@ -15,7 +15,9 @@ from .plotting import paper_figures
 from .simulation import SolverOptions, simulate
 
 FIRST_FIGURE = {"case1": 3, "case2": 10}
-LABELS = {"case1": "Case 1", "case2": "Case 2 (ship steering)"}
+LABELS = {"case1": "Case 1", "case2": "Case 2, ship steering"}
+# Case 2's output is the ship's heading and its derivative the yaw rate.
+UNITS = {"case1": None, "case2": {"x": "rad", "dx": "rad", "v": "rad/s", "alpha": "rad/s"}}
 
 
 def run_case(
@@ -33,7 +35,9 @@ def run_case(
     controller = paper_controller(alpha_dot)
     result = simulate(problem, controller, t1=t1, solver=solver, progress=progress)
     out.mkdir(parents=True, exist_ok=True)
-    figures = paper_figures(result, out, first_number=FIRST_FIGURE[case], label=LABELS[case], formats=formats)
+    figures = paper_figures(
+        result, out, first_number=FIRST_FIGURE[case], label=LABELS[case], formats=formats, units=UNITS[case]
+    )
     metrics = tracking_metrics(result)
     report = {
         "case": case,

@@ -44,25 +44,59 @@ def _integral(t: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def iae(result_or_t, dx=None) -> np.ndarray:
-    """Integral of |dx| dt."""
+    """Integral of |dx| dt.
+
+    Parameters
+    ----------
+    result_or_t : SimulationResult or array_like, shape (T,)
+        A result, or the time grid.
+    dx : array_like, shape (T,) or (T, n), optional
+        The tracking error (only with a time grid).
+    """
     t, e = _signal(result_or_t, dx)
     return _integral(t, np.abs(e))
 
 
 def ise(result_or_t, dx=None) -> np.ndarray:
-    """Integral of dx^2 dt."""
+    """Integral of dx^2 dt.
+
+    Parameters
+    ----------
+    result_or_t : SimulationResult or array_like, shape (T,)
+        A result, or the time grid.
+    dx : array_like, shape (T,) or (T, n), optional
+        The tracking error (only with a time grid).
+    """
     t, e = _signal(result_or_t, dx)
     return _integral(t, e * e)
 
 
 def itae(result_or_t, dx=None) -> np.ndarray:
-    """Integral of t |dx| dt."""
+    """Integral of t |dx| dt.
+
+    Parameters
+    ----------
+    result_or_t : SimulationResult or array_like, shape (T,)
+        A result, or the time grid.
+    dx : array_like, shape (T,) or (T, n), optional
+        The tracking error (only with a time grid).
+    """
     t, e = _signal(result_or_t, dx)
     return _integral(t, t[:, None] * np.abs(e))
 
 
 def max_error_after(result_or_t, dx=None, *, t_start: float = 10.0) -> np.ndarray:
-    """max |dx| over t >= t_start (NaN when the result stops before t_start)."""
+    """max |dx| over t >= t_start (NaN when the result stops before t_start).
+
+    Parameters
+    ----------
+    result_or_t : SimulationResult or array_like, shape (T,)
+        A result, or the time grid.
+    dx : array_like, shape (T,) or (T, n), optional
+        The tracking error (only with a time grid).
+    t_start : float
+        Start of the window (s).
+    """
     t, e = _signal(result_or_t, dx)
     mask = t >= t_start
     if not mask.any():
@@ -71,14 +105,32 @@ def max_error_after(result_or_t, dx=None, *, t_start: float = 10.0) -> np.ndarra
 
 
 def rms_last_third(result_or_t, dx=None) -> np.ndarray:
-    """Root mean square of dx over the last third of the saved horizon."""
+    """Root mean square of dx over the last third of the saved horizon.
+
+    Parameters
+    ----------
+    result_or_t : SimulationResult or array_like, shape (T,)
+        A result, or the time grid.
+    dx : array_like, shape (T,) or (T, n), optional
+        The tracking error (only with a time grid).
+    """
     t, e = _signal(result_or_t, dx)
     mask = t >= t[0] + 2.0 * (t[-1] - t[0]) / 3.0
     return np.sqrt(np.mean(e[mask] ** 2, axis=0))
 
 
 def settling_time(result_or_t, dx=None, *, band: float = 0.05) -> np.ndarray:
-    """First time after which |dx| <= band for the rest of the saved horizon (NaN if never)."""
+    """First time after which |dx| <= band for the rest of the saved horizon (NaN if never).
+
+    Parameters
+    ----------
+    result_or_t : SimulationResult or array_like, shape (T,)
+        A result, or the time grid.
+    dx : array_like, shape (T,) or (T, n), optional
+        The tracking error (only with a time grid).
+    band : float
+        Half-width of the band.
+    """
     t, e = _signal(result_or_t, dx)
     out = np.full(e.shape[1], np.nan)
     for i in range(e.shape[1]):
@@ -91,19 +143,46 @@ def settling_time(result_or_t, dx=None, *, band: float = 0.05) -> np.ndarray:
 
 
 def peak_abs(result_or_t, values=None, *, name: str = "u") -> np.ndarray:
-    """max |signal| over the saved horizon."""
+    """max |signal| over the saved horizon.
+
+    Parameters
+    ----------
+    result_or_t : SimulationResult or array_like, shape (T,)
+        A result, or the time grid.
+    values : array_like, shape (T,) or (T, n), optional
+        The signal (only with a time grid).
+    name : str
+        Signal of the result to use (default ``u``).
+    """
     _, y = _signal(result_or_t, values, name)
     return np.abs(y).max(axis=0)
 
 
 def control_energy(result_or_t, u=None) -> np.ndarray:
-    """Integral of u^2 dt."""
+    """Integral of u^2 dt.
+
+    Parameters
+    ----------
+    result_or_t : SimulationResult or array_like, shape (T,)
+        A result, or the time grid.
+    u : array_like, shape (T,) or (T, n), optional
+        The control input (only with a time grid).
+    """
     t, y = _signal(result_or_t, u, "u")
     return _integral(t, y * y)
 
 
 def tracking_metrics(result: SimulationResult, *, t_settle: float = 10.0, band: float = 0.05) -> dict:
     """Every metric per agent and overall (the worst agent), as plain floats for JSON.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run to measure.
+    t_settle : float
+        Start (s) of the window of ``max |dx|``.
+    band : float
+        Band of the settling time.
 
     Returns ``{"agents": [{metric: value} per agent], "overall": {metric: value}, "status": ...}``.
     """

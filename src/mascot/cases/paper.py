@@ -21,7 +21,15 @@ def paper_graph() -> Graph:
 
 
 def paper_controller(alpha_dot: str = "exact", tau: float = 0.01) -> Scheme1:
-    """Scheme 1 with the design parameters of Sections 4 and 5 of the paper."""
+    """Scheme 1 with the design parameters of Sections 4 and 5 of the paper.
+
+    Parameters
+    ----------
+    alpha_dot : {"exact", "filtered"}
+        How alpha' is obtained (see ``Scheme1``).
+    tau : float
+        Filter time constant of ``alpha_dot="filtered"``.
+    """
     return Scheme1(
         basis=GaussianFuzzyBasis(centres=PAPER_CENTRES, widths=1.0),
         rho1=50.0,
@@ -93,7 +101,10 @@ def case1(a1=1.5, a2=2.0) -> Problem:
 
 
 def case2(a1=1.0, a2=0.23 / 21.0) -> Problem:
-    """Case 2: four ships' steering dynamics (Figures 10-16): x' = x2, x2' = B uF + f(x2)."""
+    """Case 2: four ships' steering dynamics (Figures 10-16): x' = x2, x2' = B uF + f(x2).
+
+    ``a1`` and ``a2`` (scalars or one per agent) default to the paper's 1 and B = 0.23/21.
+    """
     agents = Agents(
         x0=[0.3, 0.2, 0.1, 0.05],
         v0=[0.0, 0.0, 0.0, 0.0],

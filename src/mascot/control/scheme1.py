@@ -57,6 +57,8 @@ class Scheme1(Controller):
         first-order filter tau alpha_f' = alpha - alpha_f with alpha' = (alpha - alpha_f) / tau.
     tau : float, > 0
         Filter time constant of ``alpha_dot="filtered"``.
+    name : str
+        Label used in results and figures.
     """
 
     basis: GaussianFuzzyBasis

@@ -17,19 +17,34 @@ __all__ = ["plot_signal", "paper_figures", "PAPER_FIGURES"]
 
 # (signal, y label, title) in the order of the paper's figures 3-9 (Case 1) and 10-16 (Case 2).
 PAPER_FIGURES = (
-    ("x", "position $x_i$", "Outputs $x_i$ and leader $x_d$"),
+    ("x", "output $x_i$", "Outputs $x_i$ and leader $x_d$"),
     ("dx", "tracking error $x_i - x_d$", "Tracking errors"),
-    ("v", "velocity $v_i$ (1/s)", "Velocities $v_i$"),
-    ("alpha", r"virtual control $\alpha_i$ (1/s)", r"Virtual controls $\alpha_i$"),
+    ("v", "velocity $v_i$", "Velocities $v_i$"),
+    ("alpha", r"virtual control $\alpha_i$", r"Virtual controls $\alpha_i$"),
     ("u", "control input $u_i$", "Control inputs $u_i$"),
     ("W1_norm", r"$\|\hat W_{i1}\|$", r"Norms of the first-layer weights $\hat W_{i1}$"),
     ("W2_norm", r"$\|\hat W_{i2}\|$", r"Norms of the second-layer weights $\hat W_{i2}$"),
 )
 _LABELS = {name: (ylabel, title) for name, ylabel, title in PAPER_FIGURES}
+# Units when positions are dimensionless (Case 1); Case 2 passes radians (heading, yaw rate).
+DEFAULT_UNITS = {"v": "1/s", "alpha": "1/s"}
 
 
-def plot_signal(result: SimulationResult, name: str, ax=None, *, title: str | None = None):
+def plot_signal(result: SimulationResult, name: str, ax=None, *, title: str | None = None, units: dict | None = None):
     """Plot one signal of every agent against time; ``x`` also gets the leader, dashed.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run to plot.
+    name : str
+        Signal name (see ``SimulationResult.signals``).
+    ax : matplotlib Axes, optional
+        Where to draw; a new figure when omitted.
+    title : str, optional
+        Axes title.
+    units : dict, optional
+        Signal name to the unit shown on the y axis (``DEFAULT_UNITS`` if omitted).
 
     A signal whose peak exceeds 1000 times its median magnitude (for example u through the
     dead-zone transient) is drawn on a symmetric-log axis, and the label says so.
@@ -44,6 +59,9 @@ def plot_signal(result: SimulationResult, name: str, ax=None, *, title: str | No
     if name == "x":
         ax.plot(result.t, result["x_d"][:, 0], "k--", lw=1.4, label="leader $x_d$")
     ylabel, default_title = _LABELS.get(name, (name, name))
+    unit = (DEFAULT_UNITS if units is None else units).get(name)
+    if unit:
+        ylabel += f" ({unit})"
     finite = np.abs(values[np.isfinite(values)])
     if finite.size and finite.max() > 1e3 * max(np.median(finite), 1e-12):
         # Linear up to the decade of the typical magnitude, logarithmic beyond it.
@@ -66,10 +84,29 @@ def paper_figures(
     first_number: int,
     label: str,
     formats: Sequence[str] = ("png",),
+    units: dict | None = None,
 ) -> list[Path]:
     """Write the paper's seven figures for one case, numbered from ``first_number``.
 
-    Returns the written paths; files are named ``fig<NN>_<signal>.<format>``.
+    Parameters
+    ----------
+    result : SimulationResult
+        The run to plot.
+    out_dir : str or Path
+        Folder to write into (created if missing).
+    first_number : int
+        The paper's number of the first figure (3 for Case 1, 10 for Case 2).
+    label : str
+        Names the case in the titles.
+    formats : sequence of str
+        Any of ``png``, ``pdf``, ``svg``.
+    units : dict, optional
+        Passed to ``plot_signal``.
+
+    Returns
+    -------
+    list of Path
+        The written files, named ``fig<NN>_<signal>.<format>``.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -81,7 +118,7 @@ def paper_figures(
     for k, (name, _, title) in enumerate(PAPER_FIGURES):
         number = first_number + k
         fig, ax = plt.subplots(figsize=(7.0, 4.0), layout="constrained")
-        plot_signal(result, name, ax, title=f"Fig. {number} ({label}): {title}{status}")
+        plot_signal(result, name, ax, title=f"Fig. {number} ({label}): {title}{status}", units=units)
         for fmt in formats:
             path = out_dir / f"fig{number:02d}_{name}.{fmt}"
             fig.savefig(path, dpi=130)

@@ -33,7 +33,15 @@ SIGNAL_UNITS = {
 
 
 class SimulationError(RuntimeError):
-    """Raised by ``simulate(..., throw=True)`` when the solve does not reach t1."""
+    """Raised by ``simulate(..., throw=True)`` when the solve does not reach t1.
+
+    Parameters
+    ----------
+    message : str
+        What stopped the solve.
+    result : SimulationResult
+        What was computed up to that point.
+    """
 
     def __init__(self, message: str, result: SimulationResult):
         super().__init__(message)

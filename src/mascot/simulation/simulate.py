@@ -188,6 +188,11 @@ def simulate(
     message = _solver.STATUS_MESSAGES[status_code]
     if status != "success":
         message = f"{message} at t = {st[_solver.ST_T]:.6g} s"
+    if stats["alpha_dot_ambiguous"] or stats["alpha_dot_failures"]:
+        message += (
+            f"; exact alpha-dot: {stats['alpha_dot_ambiguous']} evaluations without a guaranteed unique root, "
+            f"{stats['alpha_dot_failures']} without any root"
+        )
     attrs = {
         "problem": problem.name,
         "controller": controller.name,
