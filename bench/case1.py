@@ -1,6 +1,8 @@
 """Benchmark: Case 1 over 30 s at rtol 1e-6, mascot against plain NumPy + scipy, same process.
 
-Run by hand: ``python bench/case1.py [--repeat N]``. The baseline is
+Run by hand: ``python bench/case1.py [--repeat N] [--cold] [--cyrk]``; ``--cold`` empties the
+compile caches first, ``--cyrk`` also times CyRK's numba ``nbsolve_ivp`` on the same compiled
+right-hand side (needs ``pip install cyrk``). The baseline is
 ``mascot.testing.reference`` (the same equations, agent by agent, integrated by
 ``scipy.integrate.solve_ivp`` with RK45). Prints a table, the compile time and, as its last line,
 ``speedup: <baseline time / mascot warm time>``.
@@ -22,6 +24,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5, help="warm mascot runs (the best is kept)")
     parser.add_argument("--t1", type=float, default=30.0)
     parser.add_argument("--cold", action="store_true", help="start from empty numba and mascot caches")
+    parser.add_argument("--cyrk", action="store_true", help="also time CyRK's numba solver on the same RHS")
     args = parser.parse_args()
     if args.cold:
         # Must be set before numba is imported.
@@ -61,11 +64,57 @@ def main() -> None:
     print(f"| mascot, first call (compile + solve) | {cold:.3f} | {first.stats['steps']} | {first.stats['nfev']} |")
     print(f"| mascot, warm (best of {args.repeat}) | {best:.3f} | {result.stats['steps']} | {result.stats['nfev']} |")
     print(f"| mascot, last warm run, solver loop only | {result.stats['solve_time_s']:.3f} | | |")
+    if args.cyrk:
+        cyrk_cold, cyrk_warm, cyrk_steps, cyrk_err = _cyrk(problem, controller, args.t1, result)
+        print(f"| CyRK {_cyrk_version()} nbsolve_ivp + mascot's RHS, first call | {cyrk_cold:.3f} | {cyrk_steps} | |")
+        print(f"| CyRK nbsolve_ivp + mascot's RHS, warm | {cyrk_warm:.3f} | {cyrk_steps} | |")
+        print(f"(CyRK against mascot: max |dx| = {cyrk_err:.2e})")
     print()
     caches = "empty caches (--cold)" if args.cold else "caches as found"
     print(f"compile time (first call, {caches}, reported by simulate): {first.stats['compile_time_s']:.2f} s")
     print(f"max |x_mascot - x_baseline| over the horizon: {agree:.2e}")
     print(f"speedup: {baseline / best:.1f}")
+
+
+def _cyrk_version() -> str:
+    import CyRK
+
+    return CyRK.__version__
+
+
+def _cyrk(problem, controller, t1, result):
+    """Time CyRK's numba RK45 (``nbsolve_ivp``) on mascot's compiled right-hand side."""
+    import numba
+    from CyRK import nbsolve_ivp
+
+    from mascot.simulation._engine import initial_state, pack
+    from mascot.simulation._plant import plant_kernels
+
+    rhs = plant_kernels(problem.agents).rhs
+    p = pack(problem, controller)
+    y0 = initial_state(problem, controller)
+
+    @numba.njit
+    def diffeq(t, y, p, counters):
+        dy = np.empty_like(y)
+        rhs(t, y, p, dy, np.empty((0, 0)), counters)
+        return dy
+
+    @numba.njit
+    def solve(y0, t1, p):
+        counters = np.zeros(3)
+        sol = nbsolve_ivp(diffeq, (0.0, t1), y0, args=(p, counters), rtol=1e-6, atol=1e-9, warnings=False)
+        return sol.t, sol.y
+
+    start = time.perf_counter()
+    solve(y0, t1, p)
+    cold = time.perf_counter() - start
+    start = time.perf_counter()
+    t, y = solve(y0, t1, p)
+    warm = time.perf_counter() - start
+    # CyRK returns every step; compare positions on mascot's grid.
+    x = np.stack([np.interp(result.t, t, y[i]) for i in range(problem.n)], axis=1)
+    return cold, warm, t.size - 1, float(np.abs(x - result.x).max())
 
 
 if __name__ == "__main__":
