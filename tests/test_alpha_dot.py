@@ -8,7 +8,7 @@ from scipy.integrate import cumulative_trapezoid
 
 import mascot
 from mascot import DeadZone
-from mascot.simulation._kernels import actuator_eval, solve_alpha_dot
+from mascot._compiled import actuator_eval, solve_alpha_dot
 
 from .helpers import evaluate
 

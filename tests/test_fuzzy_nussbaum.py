@@ -5,7 +5,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from mascot import ExpSquaredCos, GaussianFuzzyBasis, KappaCosSqrt, KappaSquaredCos, KappaSquaredSin, nussbaum
-from mascot.simulation._kernels import nussbaum_eval
+from mascot._compiled import nussbaum_eval
 
 BASIS = GaussianFuzzyBasis(centres=(2.5, 1.5, 0.5, -0.5, -1.5, -2.5), widths=1.0)
 

@@ -4,7 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mascot import DeadZone, Leader, NoFault
-from mascot.simulation._kernels import actuator_eval, leader_eval
+from mascot._compiled import actuator_eval, leader_eval
 
 finite = st.floats(-5, 5, allow_nan=False)
 

@@ -109,7 +109,11 @@ def test_plant_function_that_numba_cannot_compile_is_reported():
         return opaque(x)  # a Python object numba cannot type
 
     problem = Problem(agents(f=f), Graph.chain(2), Leader.constant(0.0))
-    with pytest.raises(TypeError, match=r"^agents: the plant functions could not be compiled"):
+    with pytest.raises(
+        TypeError,
+        match=r"^agents: the plant functions or the controller kernel could not be compiled by numba: "
+        r"Untyped global name 'opaque'",
+    ):
         mascot.simulate(problem, mascot.paper_controller(), t1=1.0)
 
 

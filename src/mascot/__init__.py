@@ -6,13 +6,16 @@ leader-follower multi-agent systems with unknown control directions and actuator
 
 from .cases import case1, case2, paper_controller
 from .control import (
+    Controller,
     ExpSquaredCos,
+    FixedGain,
     GaussianFuzzyBasis,
     KappaCosSqrt,
     KappaSquaredCos,
     KappaSquaredSin,
     Nussbaum,
     Scheme1,
+    Scheme2,
     nussbaum,
 )
 from .problem import Agents, DeadZone, Graph, Leader, NoFault, Problem
@@ -22,8 +25,10 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Agents",
+    "Controller",
     "DeadZone",
     "ExpSquaredCos",
+    "FixedGain",
     "GaussianFuzzyBasis",
     "Graph",
     "KappaCosSqrt",
@@ -34,6 +39,7 @@ __all__ = [
     "Nussbaum",
     "Problem",
     "Scheme1",
+    "Scheme2",
     "SimulationError",
     "SimulationResult",
     "SolverOptions",

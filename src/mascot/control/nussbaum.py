@@ -12,7 +12,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Nussbaum", "KappaSquaredCos", "KappaSquaredSin", "ExpSquaredCos", "KappaCosSqrt", "nussbaum"]
+__all__ = [
+    "Nussbaum",
+    "KappaSquaredCos",
+    "KappaSquaredSin",
+    "ExpSquaredCos",
+    "KappaCosSqrt",
+    "FixedGain",
+    "nussbaum",
+]
 
 
 class Nussbaum:
@@ -83,6 +91,34 @@ class KappaCosSqrt(Nussbaum):
         r = np.sqrt(np.abs(k))
         # d/dk sqrt|k| = sign(k) / (2 r); k * sign(k) = |k| = r^2, so the product stays finite at 0.
         return k * np.cos(r), np.cos(r) - 0.5 * r * np.sin(r)
+
+
+@dataclass(frozen=True)
+class FixedGain(Nussbaum):
+    """Not a Nussbaum function: the constant gain N = -direction of an assumed control direction.
+
+    With ``direction`` = sign(a) the laws of Scheme 1 become negative feedback (alpha = -s1,
+    u = -s2), the known-direction design; with the wrong sign they become positive feedback.
+    It exists as a baseline that shows what the Nussbaum gain buys.
+    """
+
+    direction: int = 1
+
+    def __post_init__(self) -> None:
+        if self.direction not in (1, -1):
+            raise ValueError(f"direction: must be +1 or -1, got {self.direction!r}")
+
+    @property
+    def code(self) -> int:  # type: ignore[override]
+        return 4 if self.direction == 1 else 5
+
+    @property
+    def formula(self) -> str:  # type: ignore[override]
+        return f"N = {-self.direction:+d} (assumed direction {self.direction:+d})"
+
+    def value_and_derivative(self, kappa):
+        k = np.asarray(kappa, dtype=float)
+        return np.full_like(k, -float(self.direction)), np.zeros_like(k)
 
 
 _BY_NAME = {

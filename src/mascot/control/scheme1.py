@@ -2,23 +2,26 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
+from numba import njit
 
+from .._compiled import nussbaum_eval, solve_alpha_dot
 from .._validation import as_float_array, choice, finite_scalar, per_agent, positive
+from .base import Controller
 from .fuzzy import GaussianFuzzyBasis
 from .nussbaum import KappaSquaredCos, Nussbaum
 
-__all__ = ["Controller", "Scheme1", "ALPHA_DOT_MODES"]
+__all__ = ["Scheme1", "ALPHA_DOT_MODES", "scheme1_kernel"]
 
 ALPHA_DOT_MODES = ("exact", "filtered")
-
-
-class Controller:
-    """Base class of controllers that ``simulate`` accepts."""
-
-    name: str = "controller"
+MODE_EXACT = 0
+MODE_FILTERED = 1
+GAIN_ROWS = ("rho1", "rho2", "gamma1", "gamma2", "eta1", "eta2", "eps1", "eps2")
+WORK_ROWS = 4
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,7 +83,20 @@ class Scheme1(Controller):
     tau: float = 0.01
     name: str = "scheme1"
 
-    _GAINS = ("rho1", "rho2", "gamma1", "gamma2", "eta1", "eta2", "eps1", "eps2")
+    _GAINS: ClassVar[tuple[str, ...]] = GAIN_ROWS
+    signal_names: ClassVar[tuple[str, ...]] = (
+        "z1",
+        "z2",
+        "alpha",
+        "alpha_dot",
+        "kappa1",
+        "kappa2",
+        "N1",
+        "N2",
+        "W1_norm",
+        "W2_norm",
+    )
+    counter_names: ClassVar[tuple[str, ...]] = ("alpha_dot_ambiguous", "alpha_dot_failures")
 
     def __post_init__(self) -> None:
         if not isinstance(self.basis, GaussianFuzzyBasis):
@@ -112,3 +128,197 @@ class Scheme1(Controller):
             except ValueError:
                 raise ValueError(f"{name}: expected a scalar, shape ({m1},) or ({n}, {m1}); got {w.shape}") from None
         return k1, k2, weights[0], weights[1]
+
+    # ------------------------------------------------------------------ simulator interface
+    def state_size(self, n: int) -> int:
+        """[kappa1, kappa2, W1 (n x (M+1)), W2 (n x (M+1)) (, alpha_f)]."""
+        return 2 * n + 2 * n * (self.basis.n_rules + 1) + (n if self.alpha_dot == "filtered" else 0)
+
+    def initial_state(self, n: int) -> np.ndarray:
+        """kappa1_0, kappa2_0, w1_0, w2_0 (and alpha_f, set from alpha by ``initial_copies``)."""
+        k1, k2, w1, w2 = self.initial_adaptive_state(n)
+        parts = [k1, k2, w1.ravel(), w2.ravel()]
+        if self.alpha_dot == "filtered":
+            parts.append(np.zeros(n))
+        return np.concatenate(parts)
+
+    def initial_copies(self, n: int) -> dict[int, str]:
+        """alpha_f(0) = alpha(0) in filtered mode."""
+        if self.alpha_dot != "filtered":
+            return {}
+        return {2 * n + 2 * n * (self.basis.n_rules + 1): "alpha"}
+
+    def pack(self, problem) -> tuple:
+        """(m, gains (8 x n), centres, 1/widths^2, theta, tau, mode, Nussbaum code, workspace)."""
+        n = problem.n
+        gains = self.gains(n)
+        m = self.basis.n_rules
+        return (
+            np.int64(m),
+            np.ascontiguousarray(np.stack([gains[name] for name in GAIN_ROWS])),
+            np.ascontiguousarray(self.basis.centres, dtype=np.float64),
+            np.ascontiguousarray(1.0 / self.basis.widths**2, dtype=np.float64),
+            float(self.theta),
+            float(self.tau),
+            np.int64(MODE_EXACT if self.alpha_dot == "exact" else MODE_FILTERED),
+            np.int64(self.nussbaum.code),
+            np.zeros((WORK_ROWS, m)),
+        )
+
+    def describe(self) -> dict:
+        """Name, alpha-dot mode and Nussbaum function."""
+        return {"controller": self.name, "alpha_dot": self.alpha_dot, "nussbaum": type(self.nussbaum).__name__}
+
+
+@njit(cache=True)
+def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
+    """Scheme 1 of SPEC section 4 for every agent (see ``control/base.py`` for the signature)."""
+    n, indptr, indices, weights, pin, a1, a2, act_breaks, act_slopes, act_offsets, leader = plant
+    x, v, xdot, gd, lead = env
+    m, gains, centres, inv_var, theta, tau, mode, nuss_code, work = q
+    xd = lead[0]
+    xd1 = lead[1]
+    xd2 = lead[2]
+    m1 = m + 1
+    k1 = yc[0:n]
+    k2 = yc[n : 2 * n]
+    w1 = yc[2 * n : 2 * n + n * m1]
+    w2 = yc[2 * n + n * m1 : 2 * n + 2 * n * m1]
+    off_af = 2 * n + 2 * n * m1
+    logit = work[0]
+    phi = work[1]
+    dlog = work[2]
+    vlog = work[3]
+    write_sig = sig.shape[0] > 0
+    for i in range(n):
+        rho1 = gains[0, i]
+        rho2 = gains[1, i]
+        gamma1 = gains[2, i]
+        gamma2 = gains[3, i]
+        eta1 = gains[4, i]
+        eta2 = gains[5, i]
+        eps1 = gains[6, i]
+        eps2 = gains[7, i]
+        xi = x[i]
+        vi = v[i]
+        # Consensus error (12), its time derivative, and the sums of the fuzzy inputs
+        # X = [x_i, v_i, x_j (j in N_i), x_d]: the basis needs only count, sum and sum of squares.
+        z1 = pin[i] * (xi - xd)
+        z1dot = pin[i] * (xdot[i] - xd1)
+        s_sum = xi + vi + xd
+        s_sq = xi * xi + vi * vi + xd * xd
+        # Time derivatives of the sums along everything except v_i' (handled through dphi/dv).
+        sd_sum = xdot[i] + xd1
+        sd_sq = 2.0 * (xi * xdot[i] + xd * xd1)
+        n_inputs = 3.0
+        for e in range(indptr[i], indptr[i + 1]):
+            j = indices[e]
+            w = weights[e]
+            xj = x[j]
+            z1 += w * (xi - xj)
+            z1dot += w * (xdot[i] - xdot[j])
+            s_sum += xj
+            s_sq += xj * xj
+            sd_sum += xdot[j]
+            sd_sq += 2.0 * xj * xdot[j]
+            n_inputs += 1.0
+        # phi = softmax of log-memberships (log space: stays finite far from every centre).
+        top = -np.inf
+        for l in range(m):
+            c = centres[l]
+            logit[l] = -0.5 * inv_var[l] * (s_sq - 2.0 * c * s_sum + n_inputs * c * c)
+            if logit[l] > top:
+                top = logit[l]
+        total = 0.0
+        for l in range(m):
+            phi[l] = math.exp(logit[l] - top)
+            total += phi[l]
+        mean_d = 0.0
+        mean_v = 0.0
+        for l in range(m):
+            phi[l] /= total
+            c = centres[l]
+            dlog[l] = -0.5 * inv_var[l] * (sd_sq - 2.0 * c * sd_sum)
+            vlog[l] = -inv_var[l] * (vi - c)
+            mean_d += phi[l] * dlog[l]
+            mean_v += phi[l] * vlog[l]
+
+        # First layer: s1, alpha and the adaptive laws (23), (25), (26), (28).
+        base1 = i * m1
+        th1 = math.tanh(eps1 * z1 / theta)
+        last1 = eps1 * th1 - xd1
+        s1 = w1[base1 + m] * last1 + rho1 * z1
+        for l in range(m):
+            s1 += w1[base1 + l] * phi[l]
+        n1, dn1 = nussbaum_eval(nuss_code, k1[i])
+        alpha = n1 * s1
+        k1dot = z1 * s1
+        z2 = vi - alpha
+        ow1 = 2 * n + base1
+        w1dot_phi = 0.0
+        for l in range(m):
+            wd = gamma1 * (phi[l] * z1 - eta1 * w1[base1 + l])
+            dyc[ow1 + l] = wd
+            w1dot_phi += wd * phi[l]
+        wd = gamma1 * (last1 * z1 - eta1 * w1[base1 + m])
+        dyc[ow1 + m] = wd
+        w1dot_phi += wd * last1
+        dyc[i] = k1dot
+
+        # Second layer regressor (37) and the part of s2 (39) without alpha'.
+        th2 = math.tanh(eps2 * z2 / theta)
+        last2 = eps2 * th2
+        r = w2[base1 + m] * last2 + (0.5 + rho2) * z2
+        for l in range(m):
+            r += w2[base1 + l] * phi[l]
+        n2, _ = nussbaum_eval(nuss_code, k2[i])
+
+        if mode == MODE_EXACT:
+            # alpha' = p + q v_i': p along everything but v_i', q = d alpha / d v_i.
+            ds1 = w1dot_phi + rho1 * z1dot
+            ds1 += w1[base1 + m] * (eps1 * eps1 / theta * (1.0 - th1 * th1) * z1dot - xd2)
+            dphi_v = 0.0
+            for l in range(m):
+                ds1 += w1[base1 + l] * phi[l] * (dlog[l] - mean_d)
+                dphi_v += w1[base1 + l] * phi[l] * (vlog[l] - mean_v)
+            p_i = dn1 * k1dot * s1 + n1 * ds1
+            q_i = n1 * dphi_v
+            alpha_dot, ambiguous, failed = solve_alpha_dot(
+                p_i + q_i * gd[i], q_i * a2[i], n2, r, act_breaks[i], act_slopes[i], act_offsets[i]
+            )
+            if ambiguous:
+                counters[1] += 1.0
+            if failed:
+                counters[2] += 1.0
+        else:
+            alpha_dot = (alpha - yc[off_af + i]) / tau
+            dyc[off_af + i] = alpha_dot
+
+        s2 = r - alpha_dot
+        u_out[i] = n2 * s2
+        dyc[n + i] = z2 * s2
+        ow2 = 2 * n + n * m1 + base1
+        w1n = 0.0
+        w2n = 0.0
+        for l in range(m):
+            dyc[ow2 + l] = gamma2 * (phi[l] * z2 - eta2 * w2[base1 + l])
+            w1n += w1[base1 + l] ** 2
+            w2n += w2[base1 + l] ** 2
+        dyc[ow2 + m] = gamma2 * (last2 * z2 - eta2 * w2[base1 + m])
+        w1n += w1[base1 + m] ** 2
+        w2n += w2[base1 + m] ** 2
+
+        if write_sig:
+            sig[0, i] = z1
+            sig[1, i] = z2
+            sig[2, i] = alpha
+            sig[3, i] = alpha_dot
+            sig[4, i] = k1[i]
+            sig[5, i] = k2[i]
+            sig[6, i] = n1
+            sig[7, i] = n2
+            sig[8, i] = math.sqrt(w1n)
+            sig[9, i] = math.sqrt(w2n)
+
+
+Scheme1.kernel = scheme1_kernel

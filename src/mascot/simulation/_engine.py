@@ -1,66 +1,69 @@
-"""Packing of a (problem, controller) pair for the compiled kernel, and its initial state."""
+"""Packing of a (problem, controller) pair for the compiled right-hand side, and its layout.
+
+State vector: [x (n), v (n), controller states]. Signal rows: the plant's ``PLANT_SIGNALS``,
+then the controller's ``signal_names``. Counters: ``nfev``, then the controller's
+``counter_names``.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 
-from ..control.scheme1 import Scheme1
+from ..control.base import Controller
 from ..problem.problem import Problem
-from ._kernels import GAIN_ROWS, MODE_EXACT, MODE_FILTERED, N_SIGNALS, SIGNALS, WORK_ROWS
+
+PLANT_SIGNALS = ("x", "v", "x_d", "dx", "u", "uF")
+# Scratch rows of the plant layer: f, g, delta1, delta2, x', g + delta2, u, leader.
+WORK_ROWS = 8
 
 
-def pack(problem: Problem, controller: Scheme1) -> tuple:
-    """The tuple of arrays and scalars that ``closed_loop`` unpacks."""
+def pack_plant(problem: Problem) -> tuple:
+    """(n, indptr, indices, weights, pinning, a1, a2, act_breaks, act_slopes, act_offsets, leader)."""
     n = problem.n
-    basis = controller.basis
-    gains = controller.gains(n)
-    gain_matrix = np.ascontiguousarray(np.stack([gains[name] for name in GAIN_ROWS]))
     breaks, slopes, offsets = problem.actuator.pieces()
     indptr, indices, weights = problem.graph.csr
-    mode = MODE_EXACT if controller.alpha_dot == "exact" else MODE_FILTERED
     return (
         np.int64(n),
-        np.int64(basis.n_rules),
         indptr,
         indices,
         weights,
         np.ascontiguousarray(problem.graph.pinning, dtype=np.float64),
         np.ascontiguousarray(problem.agents.a1, dtype=np.float64),
         np.ascontiguousarray(problem.agents.a2, dtype=np.float64),
-        gain_matrix,
-        np.ascontiguousarray(basis.centres, dtype=np.float64),
-        np.ascontiguousarray(1.0 / basis.widths**2, dtype=np.float64),
-        problem.leader.packed(),
         np.ascontiguousarray(np.tile(breaks, (n, 1)), dtype=np.float64).reshape(n, breaks.size),
         np.ascontiguousarray(np.tile(slopes, (n, 1)), dtype=np.float64),
         np.ascontiguousarray(np.tile(offsets, (n, 1)), dtype=np.float64),
-        float(controller.theta),
-        float(controller.tau),
-        np.int64(mode),
-        np.int64(controller.nussbaum.code),
-        np.zeros((WORK_ROWS, max(n, basis.n_rules))),
+        problem.leader.packed(),
     )
 
 
-def initial_state(problem: Problem, controller: Scheme1) -> np.ndarray:
-    """y(0) = [x, v, kappa1, kappa2, W1, W2 (, alpha_f)]; alpha_f is set by ``start_filter``."""
-    k1, k2, w1, w2 = controller.initial_adaptive_state(problem.n)
-    parts = [problem.agents.x0, problem.agents.v0, k1, k2, w1.ravel(), w2.ravel()]
-    if controller.alpha_dot == "filtered":
-        parts.append(np.zeros(problem.n))
-    return np.ascontiguousarray(np.concatenate(parts), dtype=np.float64)
+def pack(problem: Problem, controller: Controller) -> tuple:
+    """(plant, controller parameters, workspace): what the compiled ``rhs`` reads."""
+    return (pack_plant(problem), controller.pack(problem), np.zeros((WORK_ROWS, max(problem.n, 3))))
 
 
-def start_filter(t0: float, y0: np.ndarray, n: int, rhs: Callable, p: tuple) -> None:
-    """Set alpha_f(t0) = alpha(t0) in place, so that the filtered alpha' starts without a jump."""
-    sig = np.zeros((N_SIGNALS, n))
-    # alpha does not depend on alpha_f, so one evaluation gives it.
-    rhs(t0, y0, p, np.empty_like(y0), sig, np.zeros(3))
-    y0[-n:] = sig[SIGNALS.index("alpha")]
+def initial_state(problem: Problem, controller: Controller) -> np.ndarray:
+    """y(t0) = [x0, v0, controller states]; filters are set afterwards by ``start_filters``."""
+    yc = np.asarray(controller.initial_state(problem.n), dtype=np.float64)
+    size = controller.state_size(problem.n)
+    if yc.shape != (size,):
+        raise ValueError(f"controller: initial_state returned shape {yc.shape}, state_size says ({size},)")
+    return np.ascontiguousarray(np.concatenate([problem.agents.x0, problem.agents.v0, yc]))
 
 
-def state_size(n: int, m: int, filtered: bool) -> int:
-    """Length of the state vector."""
-    return 4 * n + 2 * n * (m + 1) + (n if filtered else 0)
+def signal_names(controller: Controller) -> tuple[str, ...]:
+    """Every signal row, plant first."""
+    return PLANT_SIGNALS + tuple(controller.signal_names)
+
+
+def start_filters(t0: float, y0: np.ndarray, problem: Problem, controller: Controller, rhs, p: tuple) -> None:
+    """Copy the signals named by ``controller.initial_copies`` into their states (in place)."""
+    n = problem.n
+    copies = controller.initial_copies(n)
+    if not copies:
+        return
+    names = signal_names(controller)
+    sig = np.zeros((len(names), n))
+    rhs(t0, y0, p, np.empty_like(y0), sig, np.zeros(1 + len(controller.counter_names)))
+    for offset, name in copies.items():
+        y0[2 * n + offset : 2 * n + offset + n] = sig[names.index(name)]

@@ -7,8 +7,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ._kernels import SIGNALS
-
 __all__ = ["SimulationResult", "SimulationError", "SIGNAL_UNITS"]
 
 # Units and descriptions used by the xarray export and the figures.
@@ -29,6 +27,10 @@ SIGNAL_UNITS = {
     "N2": ("N(kappa_i2)", ""),
     "W1_norm": ("||W_i1||", ""),
     "W2_norm": ("||W_i2||", ""),
+    "varpi": ("filtered virtual control varpi_i", "1/s"),
+    "zeta1": ("Nussbaum argument zeta_i1", ""),
+    "zeta2": ("Nussbaum argument zeta_i2", ""),
+    "theta_hat": ("adaptive scalar theta_i", ""),
 }
 
 
@@ -57,8 +59,9 @@ class SimulationResult:
     t : ndarray, shape (T,)
         Output times (up to where the solve stopped, if it failed).
     signals : dict of str to ndarray, shape (T, n)
-        ``x, v, x_d, dx, z1, z2, alpha, alpha_dot, u, uF, kappa1, kappa2, N1, N2, W1_norm,
-        W2_norm``; also reachable as attributes (``result.x``) and by key (``result["u"]``).
+        The plant's ``x, v, x_d, dx, u, uF`` and the controller's own (Scheme 1: ``z1, z2,
+        alpha, alpha_dot, kappa1, kappa2, N1, N2, W1_norm, W2_norm``); also reachable as
+        attributes (``result.x``) and by key (``result["u"]``).
     states : ndarray, shape (T, state size)
         The raw saved states the signals were computed from.
     status : str
@@ -107,8 +110,8 @@ class SimulationResult:
 
         agents = np.arange(1, self.n_agents + 1)
         data_vars = {}
-        for name in SIGNALS:
-            long_name, units = SIGNAL_UNITS[name]
+        for name in self.signals:
+            long_name, units = SIGNAL_UNITS.get(name, (name, ""))
             data_vars[name] = (("time", "agent"), self.signals[name], {"long_name": long_name, "units": units})
         attrs = {k: _attr(v) for k, v in self.attrs.items()}
         attrs.update({f"stats_{k}": _attr(v) for k, v in self.stats.items()})

@@ -9,11 +9,10 @@ import numba
 import numpy as np
 
 from .._validation import choice, finite_scalar
-from ..control.scheme1 import Controller, Scheme1
+from ..control.base import Controller
 from ..problem.problem import Problem
 from . import _solver
-from ._engine import initial_state, pack, start_filter
-from ._kernels import COUNTERS, N_SIGNALS, SIGNALS
+from ._engine import initial_state, pack, signal_names, start_filters
 from ._plant import plant_kernels
 from .result import SimulationError, SimulationResult
 
@@ -93,8 +92,8 @@ def simulate(
     ----------
     problem : Problem
         Agents, graph, leader and actuator.
-    controller : Scheme1
-        The controller and its parameters (including the alpha-dot mode).
+    controller : Controller
+        The controller and its parameters (``Scheme1``, ``Scheme2`` or your own).
     t1, t0 : float
         Horizon (s).
     saveat : float or array_like, optional
@@ -114,8 +113,9 @@ def simulate(
     """
     if not isinstance(problem, Problem):
         raise TypeError(f"problem: expected a Problem, got {type(problem).__name__}")
-    if not isinstance(controller, Scheme1):
-        raise TypeError(f"controller: expected a Scheme1 controller, got {type(controller).__name__}")
+    if not isinstance(controller, Controller) or getattr(type(controller), "kernel", None) is None:
+        kind = type(controller).__name__
+        raise TypeError(f"controller: expected a Controller with a compiled kernel, got {kind}")
     solver = SolverOptions() if solver is None else solver
     if not isinstance(solver, SolverOptions):
         raise TypeError(f"solver: expected SolverOptions, got {type(solver).__name__}")
@@ -126,20 +126,25 @@ def simulate(
     grid = _grid(t0, t1, saveat)
 
     start = time.perf_counter()
-    kernels = plant_kernels(problem.agents)
-    rhs = kernels.rhs
     p = pack(problem, controller)
-    tab = _solver.tableau(solver.method)
-    counters = np.zeros(len(COUNTERS))
     y = initial_state(problem, controller)
+    kernels = plant_kernels(problem.agents, type(controller).kernel)
+    rhs = kernels.rhs
+    tab = _solver.tableau(solver.method)
+    counter_names = ("nfev", *controller.counter_names)
+    counters = np.zeros(len(counter_names))
     fy = np.empty_like(y)
     try:
         rhs(t0, y, p, fy, np.empty((0, 0)), counters)
     except numba.core.errors.NumbaError as exc:
-        raise TypeError(f"agents: the plant functions could not be compiled by numba: {exc}") from exc
-    if controller.alpha_dot == "filtered":
-        start_filter(t0, y, problem.n, rhs, p)
-        rhs(t0, y, p, fy, np.empty((0, 0)), counters)
+        # numba's report is long; its first line that is not pipeline context says what is wrong.
+        lines = [line for line in str(exc).splitlines() if line.strip()]
+        reason = next((line for line in lines if not line.startswith(("Failed in", "During", "File", " "))), lines[0])
+        raise TypeError(
+            f"agents: the plant functions or the controller kernel could not be compiled by numba: {reason}"
+        ) from exc
+    start_filters(t0, y, problem, controller, rhs, p)
+    rhs(t0, y, p, fy, np.empty((0, 0)), counters)
     order = 5 if solver.method == "RK45" else 8
     h0 = kernels.initial_step(t0, y, fy, p, solver.rtol, solver.atol, order - 1, t1 - t0, counters)
     out = np.full((grid.size, y.size), np.nan)
@@ -170,16 +175,17 @@ def simulate(
     n_saved = int(st[_solver.ST_GRID])
     t_out = grid[:n_saved]
     states = out[:n_saved]
-    signals_arr = np.zeros((n_saved, N_SIGNALS, problem.n))
+    names = signal_names(controller)
+    signals_arr = np.zeros((n_saved, len(names), problem.n))
     derivs = np.zeros_like(states)
-    kernels.derive(t_out, states, p, signals_arr, derivs, np.zeros(len(COUNTERS)))
-    signals = {name: np.ascontiguousarray(signals_arr[:, k, :]) for k, name in enumerate(SIGNALS)}
+    kernels.derive(t_out, states, p, signals_arr, derivs, np.zeros(len(counter_names)))
+    signals = {name: np.ascontiguousarray(signals_arr[:, k, :]) for k, name in enumerate(names)}
 
     stats = {
         "steps": int(st[_solver.ST_STEPS]),
         "rejected_steps": int(st[_solver.ST_REJECTED]),
         "t_final": float(st[_solver.ST_T]),
-        **{name: int(counters[k]) for k, name in enumerate(COUNTERS)},
+        **{name: int(counters[k]) for k, name in enumerate(counter_names)},
         "compile_time_s": compile_time,
         "cached_on_disk": kernels.cached_on_disk,
         "solve_time_s": solve_time,
@@ -188,16 +194,14 @@ def simulate(
     message = _solver.STATUS_MESSAGES[status_code]
     if status != "success":
         message = f"{message} at t = {st[_solver.ST_T]:.6g} s"
-    if stats["alpha_dot_ambiguous"] or stats["alpha_dot_failures"]:
+    if stats.get("alpha_dot_ambiguous") or stats.get("alpha_dot_failures"):
         message += (
             f"; exact alpha-dot: {stats['alpha_dot_ambiguous']} evaluations without a guaranteed unique root, "
             f"{stats['alpha_dot_failures']} without any root"
         )
     attrs = {
         "problem": problem.name,
-        "controller": controller.name,
-        "alpha_dot": controller.alpha_dot,
-        "nussbaum": type(controller.nussbaum).__name__,
+        **controller.describe(),
         "t0": t0,
         "t1": t1,
         **{f"solver_{k}": v for k, v in asdict(solver).items()},
