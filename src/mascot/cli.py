@@ -8,16 +8,23 @@ import sys
 from pathlib import Path
 
 from . import __version__
-from .analysis import theory_summary, tracking_metrics
-from .cases import CASES, paper_controller
+from .analysis import comparison_markdown, comparison_rows, theory_summary, tracking_metrics
+from .cases import CASES, SCHEME_LABELS, SCHEMES, paper_controller
 from .control.scheme1 import ALPHA_DOT_MODES
-from .plotting import paper_figures
+from .control.scheme2 import RECONSTRUCTION_NOTE
+from .plotting import comparison_figures, paper_figures
 from .simulation import SolverOptions, simulate
 
 FIRST_FIGURE = {"case1": 3, "case2": 10}
-LABELS = {"case1": "Case 1", "case2": "Case 2, ship steering"}
+LABELS = {
+    "case1": "Case 1",
+    "case2": "Case 2, ship steering",
+    "case1-mixed": "Case 1 with a_12 < 0, a_31 < 0",
+    "case2-mixed": "Case 2 with a_12 < 0, a_31 < 0",
+}
 # Case 2's output is the ship's heading and its derivative the yaw rate.
 UNITS = {"case1": None, "case2": {"x": "rad", "dx": "rad", "v": "rad/s", "alpha": "rad/s"}}
+DEFAULT_SCHEMES = ("scheme1", "scheme2", "fixed+", "fixed-")
 
 
 def run_case(
@@ -55,6 +62,48 @@ def run_case(
     return report
 
 
+def run_comparison(
+    case: str,
+    schemes: tuple[str, ...],
+    out: Path,
+    *,
+    t1: float = 30.0,
+    solver: SolverOptions | None = None,
+    formats: tuple[str, ...] = ("png",),
+    progress: bool = True,
+) -> dict:
+    """Run every scheme on one case; write the comparison figures, comparison.json/.md, results."""
+    problem = CASES[case]()
+    results = {}
+    for name in schemes:
+        results[name] = simulate(problem, SCHEMES[name](), t1=t1, solver=solver, progress=progress)
+    out.mkdir(parents=True, exist_ok=True)
+    note = RECONSTRUCTION_NOTE if "scheme2" in schemes else ""
+    figures = comparison_figures(
+        results, out, labels=SCHEME_LABELS, case_label=LABELS.get(case, case), formats=formats, note=note
+    )
+    rows = comparison_rows(results)
+    report = {
+        "case": case,
+        "schemes": list(schemes),
+        "runs": {
+            name: {"status": r.status, "message": r.message, "t_final": float(r.t[-1]), "stats": r.stats}
+            for name, r in results.items()
+        },
+        "rows": rows,
+        "note": note,
+        "figures": [p.name for p in figures],
+    }
+    (out / "comparison.json").write_text(json.dumps(report, indent=2) + "\n")
+    text = comparison_markdown(rows, title=f"Comparison on {LABELS.get(case, case)}")
+    runs = "\n".join(f"- {SCHEME_LABELS.get(n, n)}: **{r.status}** ({r.message})" for n, r in results.items())
+    text += "\n" + runs + "\n" + (f"\n{note}\n" if note else "")
+    (out / "comparison.md").write_text(text)
+    for name, result in results.items():
+        result.to_netcdf(out / f"results_{name}.nc")
+    return report
+
+
 def summary_markdown(report: dict) -> str:
     """A markdown table of the per-agent metrics of one run."""
     m = report["metrics"]
@@ -87,6 +136,16 @@ def _formats(text: str) -> tuple[str, ...]:
         if f not in ("png", "pdf", "svg"):
             raise argparse.ArgumentTypeError(f"unknown figure format {f!r}; choose from png, pdf, svg")
     return formats
+
+
+def _schemes(text: str) -> tuple[str, ...]:
+    names = tuple(name.strip() for name in text.split(",") if name.strip())
+    if not names:
+        raise argparse.ArgumentTypeError("expected at least one scheme name")
+    for name in names:
+        if name not in SCHEMES:
+            raise argparse.ArgumentTypeError(f"unknown scheme {name!r}; choose from {', '.join(SCHEMES)}")
+    return names
 
 
 def _positive_float(text: str) -> float:
@@ -125,7 +184,8 @@ def build_parser() -> argparse.ArgumentParser:
         parents=[common],
         help="run both of the paper's cases and write figures and metrics",
         description="Run Case 1 and Case 2 over 30 s and write DIR/case1/ and DIR/case2/ with the paper's "
-        "figures (3-9 and 10-16), metrics.json, results.nc and summary.md, plus DIR/summary.md.",
+        "figures (3-9 and 10-16), metrics.json, results.nc and summary.md; DIR/comparison/ with the "
+        "comparison of schemes on Case 2 (Figures 17-18, see `mascot compare`); and DIR/summary.md.",
     )
     rep.add_argument("--out", type=Path, required=True, help="output folder")
 
@@ -138,6 +198,25 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("case", choices=sorted(CASES), help="built-in case")
     run.add_argument("--t1", type=_positive_float, default=30.0, help="horizon in seconds (default 30)")
     run.add_argument("--out", type=Path, required=True, help="output folder")
+
+    cmp_ = sub.add_parser(
+        "compare",
+        parents=[common],
+        help="compare schemes on one case (the paper's Figures 17-18)",
+        description="Run several schemes on the same case and write fig17_x, fig18_v, comparison_dx and "
+        "comparison_u figures, comparison.json and comparison.md (one row per scheme and agent), and "
+        f"results_<scheme>.nc. Schemes: {', '.join(SCHEMES)}. {RECONSTRUCTION_NOTE}",
+    )
+    cmp_.add_argument("--case", choices=sorted(CASES), default="case2", help="built-in case (default case2)")
+    cmp_.add_argument("--schemes", type=_schemes, default=DEFAULT_SCHEMES, help="comma-separated scheme names")
+    cmp_.add_argument("--t1", type=_positive_float, default=30.0, help="horizon in seconds (default 30)")
+    cmp_.add_argument(
+        "--max-steps",
+        type=int,
+        default=300_000,
+        help="stop a run after this many steps (default 300000), so a stiff scheme ends with a status",
+    )
+    cmp_.add_argument("--out", type=Path, required=True, help="output folder")
     return parser
 
 
@@ -145,13 +224,39 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     solver = SolverOptions(method=args.method, rtol=args.rtol, atol=args.atol)
     common = dict(alpha_dot=args.alpha_dot, solver=solver, formats=args.formats, progress=not args.no_progress)
+    if args.command == "compare":
+        if args.max_steps < 1:
+            build_parser().error("--max-steps: expected a positive integer")
+        capped = SolverOptions(method=args.method, rtol=args.rtol, atol=args.atol, max_steps=args.max_steps)
+        report = run_comparison(
+            args.case,
+            args.schemes,
+            args.out,
+            t1=args.t1,
+            solver=capped,
+            formats=args.formats,
+            progress=not args.no_progress,
+        )
+        print((args.out / "comparison.md").read_text())
+        print(f"wrote {args.out}")
+        return 0
     if args.command == "run":
         report = run_case(args.case, args.out, t1=args.t1, **common)
         print(summary_markdown(report))
         print(f"wrote {args.out}")
         return 0 if report["status"] == "success" else 2
     reports = [run_case(case, args.out / case, **common) for case in ("case1", "case2")]
+    capped = SolverOptions(method=args.method, rtol=args.rtol, atol=args.atol, max_steps=300_000)
+    run_comparison(
+        "case2",
+        DEFAULT_SCHEMES,
+        args.out / "comparison",
+        solver=capped,
+        formats=args.formats,
+        progress=not args.no_progress,
+    )
     text = "\n".join(summary_markdown(r) for r in reports)
+    text += "\n" + (args.out / "comparison" / "comparison.md").read_text()
     (args.out / "summary.md").write_text(text)
     print(text)
     print(f"wrote {args.out}")

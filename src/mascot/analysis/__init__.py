@@ -1,5 +1,6 @@
 """Analysis of results: tracking metrics and the paper's theoretical quantities."""
 
+from .comparison import comparison_markdown, comparison_rows
 from .metrics import (
     control_energy,
     iae,
@@ -14,6 +15,8 @@ from .metrics import (
 from .theory import h_spectrum, lambda_max_h_inv, lambda_min_h, sigma, theory_summary, ultimate_bound
 
 __all__ = [
+    "comparison_markdown",
+    "comparison_rows",
     "control_energy",
     "h_spectrum",
     "iae",

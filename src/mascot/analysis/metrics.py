@@ -197,9 +197,11 @@ def tracking_metrics(result: SimulationResult, *, t_settle: float = 10.0, band: 
         f"settling_time_band_{band:g}": settling_time(result, band=band),
         "peak_abs_u": peak_abs(result, name="u"),
         "control_energy": control_energy(result),
-        "peak_abs_kappa1": peak_abs(result, name="kappa1"),
-        "peak_abs_kappa2": peak_abs(result, name="kappa2"),
     }
+    # The Nussbaum arguments, under whichever name the controller gives them.
+    for name in ("kappa1", "kappa2", "zeta1", "zeta2"):
+        if name in result.signals:
+            per_agent[f"peak_abs_{name}"] = peak_abs(result, name=name)
     agents = [{k: float(v[i]) for k, v in per_agent.items()} for i in range(result.n_agents)]
     overall = {k: float(np.nanmax(v)) if np.any(np.isfinite(v)) else float("nan") for k, v in per_agent.items()}
     return {"status": result.status, "t_final": float(result.t[-1]), "agents": agents, "overall": overall}

@@ -2,12 +2,27 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import replace
+
 import numpy as np
 
-from ..control import GaussianFuzzyBasis, KappaSquaredCos, Scheme1
+from ..control import FixedGain, GaussianFuzzyBasis, KappaSquaredCos, Scheme1, Scheme2
+from ..control.base import Controller
 from ..problem import Agents, DeadZone, Graph, Leader, Problem, zero_disturbance, zero_drift
 
-__all__ = ["case1", "case2", "paper_controller", "paper_graph", "CASES"]
+__all__ = [
+    "case1",
+    "case2",
+    "case1_mixed",
+    "case2_mixed",
+    "paper_controller",
+    "paper_graph",
+    "fixed_gain_controller",
+    "CASES",
+    "SCHEMES",
+    "SCHEME_LABELS",
+]
 
 # Figure 2: F1 hears the leader; F2 hears F1; F3 and F4 hear F2.
 PAPER_LAPLACIAN = [[0, 0, 0, 0], [-1, 1, 0, 0], [0, -1, 1, 0], [0, -1, 0, 1]]
@@ -118,4 +133,41 @@ def case2(a1=1.0, a2=0.23 / 21.0) -> Problem:
     return Problem(agents, paper_graph(), Leader.sinusoid(0.2, 0.5, 1.0), paper_dead_zone(), name="case2")
 
 
-CASES = {"case1": case1, "case2": case2}
+# The mixed variants flip follower 1's input gain a_12 and follower 3's first-layer gain a_31.
+MIXED_A1 = np.array([1.0, 1.0, -1.0, 1.0])
+MIXED_A2 = np.array([-1.0, 1.0, 1.0, 1.0])
+
+
+def case1_mixed() -> Problem:
+    """Case 1 with a_12 < 0 and a_31 < 0 (two unknown control directions negative)."""
+    return replace(case1(a1=1.5 * MIXED_A1, a2=2.0 * MIXED_A2), name="case1-mixed")
+
+
+def case2_mixed() -> Problem:
+    """Case 2 with a_12 < 0 and a_31 < 0 (two unknown control directions negative)."""
+    return replace(case2(a1=MIXED_A1, a2=0.23 / 21.0 * MIXED_A2), name="case2-mixed")
+
+
+def fixed_gain_controller(direction: int = 1) -> Scheme1:
+    """The known-direction baseline: Scheme 1 with N replaced by the fixed gain of ``direction``."""
+    sign = "+" if direction == 1 else "-"
+    return replace(paper_controller(), nussbaum=FixedGain(direction), name=f"fixed{sign}")
+
+
+CASES = {"case1": case1, "case2": case2, "case1-mixed": case1_mixed, "case2-mixed": case2_mixed}
+
+# Schemes of the comparison, by the names the command line takes.
+SCHEMES: dict[str, Callable[[], Controller]] = {
+    "scheme1": lambda: paper_controller("exact"),
+    "scheme1-filtered": lambda: replace(paper_controller("filtered"), name="scheme1-filtered"),
+    "scheme2": Scheme2.published,
+    "fixed+": lambda: fixed_gain_controller(1),
+    "fixed-": lambda: fixed_gain_controller(-1),
+}
+SCHEME_LABELS = {
+    "scheme1": "Scheme 1 (this paper)",
+    "scheme1-filtered": "Scheme 1, filtered alpha-dot",
+    "scheme2": "Scheme 2 (reconstruction, published parameters)",
+    "fixed+": "fixed gain, assumed direction +1",
+    "fixed-": "fixed gain, assumed direction -1",
+}
