@@ -165,6 +165,14 @@ def test_compare_command_writes_figures_and_tables(tmp_path, capsys):
     assert "| fixed+ | 1 |" in capsys.readouterr().out
 
 
+def test_comparison_figures_when_no_scheme_succeeds(tmp_path):
+    from mascot.plotting import comparison_figures
+
+    r = mascot.simulate(mascot.case1(), mascot.paper_controller(), t1=5.0, solver=mascot.SolverOptions(max_steps=20))
+    assert not r.success
+    assert len(comparison_figures({"scheme1": r}, tmp_path)) == 4
+
+
 def test_compare_rejects_unknown_schemes(capsys):
     with pytest.raises(SystemExit):
         main(["compare", "--schemes", "scheme1,scheme9", "--out", "x"])

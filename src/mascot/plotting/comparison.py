@@ -83,7 +83,8 @@ def comparison_figures(
                 ax.yaxis.set_major_locator(SymmetricalLogLocator(base=100.0, linthresh=1.0))
             elif name in ("x", "dx", "v"):
                 # Diverging schemes would hide the others: limit the view to the finite, tracking part.
-                finite = np.concatenate([np.abs(r[name][:, i][r.t >= 3.0]) for r in results.values() if r.success])
+                parts = [np.abs(r[name][:, i][r.t >= 3.0]) for r in results.values() if r.success]
+                finite = np.concatenate(parts) if parts else np.empty(0)
                 if finite.size:
                     span = max(float(np.percentile(finite, 99.5)) * 1.5, 0.05)
                     ax.set_ylim(-span if name != "x" else min(-span, -0.5), span if name != "x" else max(span, 1.0))
