@@ -105,7 +105,8 @@ def comparison_figures(
             title=note or None,
             title_fontsize=7.5,
         )
-        fig.suptitle(f"{title}" + (f" — {case_label}" if case_label else ""))
+        clipped = " (y range from t ≥ 3 s; transients clipped)" if name in ("x", "dx", "v") else ""
+        fig.suptitle(f"{title}" + (f" — {case_label}" if case_label else "") + clipped)
         for fmt in formats:
             path = out_dir / f"{stem}.{fmt}"
             fig.savefig(path, dpi=120)
