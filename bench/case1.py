@@ -90,7 +90,7 @@ def _cyrk(problem, controller, t1, result):
     from mascot.simulation._engine import initial_state, pack
     from mascot.simulation._plant import plant_kernels
 
-    rhs = plant_kernels(problem.agents, type(controller).kernel).rhs
+    rhs = plant_kernels(problem.agents, type(controller).kernel, problem.actuator.schedule()).rhs
     p = pack(problem, controller)
     y0 = initial_state(problem, controller)
 

@@ -43,7 +43,6 @@ def test_run_writes_every_artefact(tmp_path, capsys):
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["run", "case3", "--out", "x"], "invalid choice: 'case3'"),
         (["run", "case1", "--alpha-dot", "implicit", "--out", "x"], "invalid choice: 'implicit'"),
         (["run", "case1", "--t1", "-1", "--out", "x"], "expected a finite number > 0"),
         (["run", "case1", "--formats", "gif", "--out", "x"], "unknown figure format 'gif'"),
@@ -55,6 +54,11 @@ def test_cli_rejects_bad_arguments(argv, message, capsys):
         main(argv)
     assert info.value.code == 2
     assert message in capsys.readouterr().err
+
+
+def test_run_of_a_missing_scenario_file_says_so(capsys):
+    assert main(["run", "case3", "--out", "x"]) == 2
+    assert "mascot: error: case3: cannot read" in capsys.readouterr().err
 
 
 def test_help_is_available_from_the_entry_point():

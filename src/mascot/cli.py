@@ -3,16 +3,21 @@
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import sys
+from importlib import resources
 from pathlib import Path
+
+import tomli_w
 
 from . import __version__
 from .analysis import comparison_markdown, comparison_rows, theory_summary, tracking_metrics
-from .cases import CASES, SCHEME_LABELS, SCHEMES, paper_controller
-from .control.scheme1 import ALPHA_DOT_MODES
+from .cases import CASES, SCHEME_LABELS, SCHEMES
+from .control.scheme1 import ALPHA_DOT_MODES, Scheme1
 from .control.scheme2 import RECONSTRUCTION_NOTE
 from .plotting import comparison_figures, paper_figures
+from .scenario import BUILTIN, Scenario, ScenarioError, builtin_scenario, load_scenario, loads_scenario
 from .simulation import SolverOptions, simulate
 
 FIRST_FIGURE = {"case1": 3, "case2": 10}
@@ -27,32 +32,56 @@ UNITS = {"case1": None, "case2": {"x": "rad", "dx": "rad", "v": "rad/s", "alpha"
 DEFAULT_SCHEMES = ("scheme1", "scheme2", "fixed+", "fixed-")
 
 
-def run_case(
-    case: str,
-    out: Path,
-    *,
-    alpha_dot: str = "exact",
-    t1: float = 30.0,
-    solver: SolverOptions | None = None,
-    formats: tuple[str, ...] = ("png",),
-    progress: bool = True,
-) -> dict:
-    """Simulate one built-in case and write figures, metrics.json, results.nc and summary.md."""
-    problem = CASES[case]()
-    controller = paper_controller(alpha_dot)
-    result = simulate(problem, controller, t1=t1, solver=solver, progress=progress)
-    out.mkdir(parents=True, exist_ok=True)
-    figures = paper_figures(
-        result, out, first_number=FIRST_FIGURE[case], label=LABELS[case], formats=formats, units=UNITS[case]
+def with_overrides(scenario: Scenario, *, allow_python: bool = False, **changes) -> Scenario:
+    """The scenario with some settings replaced (``section__key=value``; None leaves it)."""
+    if all(value is None for value in changes.values()):
+        return scenario
+    settings = copy.deepcopy(scenario.settings)
+    for key, value in changes.items():
+        if value is not None:
+            section, name = key.split("__")
+            settings[section][name] = value
+    return loads_scenario(
+        tomli_w.dumps(settings), source=f"{scenario.name} (with command-line options)", allow_python=allow_python
     )
-    metrics = tracking_metrics(result)
+
+
+def run_scenario(scenario: Scenario, out: Path, *, formats: tuple[str, ...] = ("png",), progress: bool = True) -> dict:
+    """Simulate a scenario and write figures, metrics.json, results.nc and summary.md.
+
+    The results record the resolved scenario (``scenario_toml``) and the mascot version, so
+    ``mascot run --from-result out/results.nc`` repeats the run.
+    """
+    problem, controller = scenario.problem, scenario.controller
+    metadata = {"scenario_toml": scenario.to_toml(), "mascot_version": __version__}
+    result = simulate(
+        problem,
+        controller,
+        t0=scenario.t0,
+        t1=scenario.t1,
+        saveat=scenario.saveat,
+        solver=scenario.solver,
+        progress=progress,
+        metadata=metadata,
+    )
+    out.mkdir(parents=True, exist_ok=True)
+    name = scenario.name
+    figures = paper_figures(
+        result,
+        out,
+        first_number=FIRST_FIGURE.get(name, 1),
+        label=LABELS.get(name, name),
+        formats=formats,
+        units=UNITS.get(name),
+    )
     report = {
-        "case": case,
-        "alpha_dot": alpha_dot,
+        "case": name,
+        "controller": controller.describe(),
+        "alpha_dot": scenario.settings["controller"].get("alpha_dot"),
         "status": result.status,
         "message": result.message,
-        "metrics": metrics,
-        "theory": theory_summary(problem.graph, controller),
+        "metrics": tracking_metrics(result),
+        "theory": theory_summary(problem.graph, controller) if isinstance(controller, Scheme1) else None,
         "solver_stats": result.stats,
         "figures": [p.name for p in figures],
     }
@@ -60,6 +89,22 @@ def run_case(
     result.to_netcdf(out / "results.nc")
     (out / "summary.md").write_text(summary_markdown(report))
     return report
+
+
+def scenario_from_result(path: Path, *, allow_python: bool = False) -> Scenario:
+    """The scenario recorded in a results.nc written by ``mascot run`` or ``reproduce``."""
+    import xarray as xr
+
+    try:
+        with xr.open_dataset(path) as ds:
+            attrs = dict(ds.attrs)
+    except (OSError, ValueError) as exc:
+        raise ScenarioError(f"{path}: cannot read as NetCDF: {exc}") from None
+    if "scenario_toml" not in attrs:
+        raise ScenarioError(f"{path}: records no scenario (it was not written by mascot run or reproduce)")
+    if attrs.get("mascot_version") != __version__:
+        print(f"note: {path} was written by mascot {attrs.get('mascot_version')}, this is {__version__}")
+    return loads_scenario(attrs["scenario_toml"], source=f"{path} (recorded scenario)", allow_python=allow_python)
 
 
 def run_comparison(
@@ -108,8 +153,9 @@ def summary_markdown(report: dict) -> str:
     """A markdown table of the per-agent metrics of one run."""
     m = report["metrics"]
     keys = list(m["overall"])
+    mode = f", alpha-dot {report['alpha_dot']}" if report.get("alpha_dot") else ""
     lines = [
-        f"# {LABELS.get(report['case'], report['case'])}, alpha-dot {report['alpha_dot']}",
+        f"# {LABELS.get(report['case'], report['case'])}{mode}",
         "",
         f"Status: **{report['status']}** ({report['message']}); "
         f"{report['solver_stats']['steps']} steps, solve {report['solver_stats']['solve_time_s']:.3f} s.",
@@ -120,13 +166,14 @@ def summary_markdown(report: dict) -> str:
     for i, row in enumerate(m["agents"]):
         lines.append(f"| {i + 1} | " + " | ".join(f"{row[k]:.4g}" for k in keys) + " |")
     lines.append("| worst | " + " | ".join(f"{m['overall'][k]:.4g}" for k in keys) + " |")
-    th = report["theory"]
-    lines += [
-        "",
-        f"lambda_min(H) = {th['lambda_min_H']:.4g}, lambda_max(H^-1) = {th['lambda_max_H_inv']:.4g}, "
-        f"sigma (eq. 48) = {th['sigma']:.4g}.",
-        "",
-    ]
+    th = report.get("theory")
+    if th:
+        lines += [
+            "",
+            f"lambda_min(H) = {th['lambda_min_H']:.4g}, lambda_max(H^-1) = {th['lambda_max_H_inv']:.4g}, "
+            f"sigma (eq. 48) = {th['sigma']:.4g}.",
+        ]
+    lines.append("")
     return "\n".join(lines)
 
 
@@ -170,13 +217,14 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument(
         "--alpha-dot",
         choices=ALPHA_DOT_MODES,
-        default="exact",
-        help="how alpha' is obtained: exact total derivative (reproduces the paper) or a first-order filter",
+        default=None,
+        help="how alpha' is obtained: exact total derivative (the paper's, and the default) or a first-order "
+        "filter; overrides the scenario",
     )
     common.add_argument("--formats", type=_formats, default=("png",), help="figure formats, e.g. png,pdf")
-    common.add_argument("--method", choices=("RK45", "DOP853"), default="RK45", help="adaptive integrator")
-    common.add_argument("--rtol", type=_positive_float, default=1e-6, help="relative tolerance (default 1e-6)")
-    common.add_argument("--atol", type=_positive_float, default=1e-9, help="absolute tolerance (default 1e-9)")
+    common.add_argument("--method", choices=("RK45", "DOP853"), default=None, help="adaptive integrator (RK45)")
+    common.add_argument("--rtol", type=_positive_float, default=None, help="relative tolerance (1e-6)")
+    common.add_argument("--atol", type=_positive_float, default=None, help="absolute tolerance (1e-9)")
     common.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
     rep = sub.add_parser(
@@ -192,12 +240,28 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser(
         "run",
         parents=[common],
-        help="run one built-in case",
-        description="Run one built-in case and write its figures, metrics.json, results.nc and summary.md.",
+        help="run a built-in case or a scenario file",
+        description="Run a built-in case (case1, case2) or a scenario file (TOML, see `mascot init`) and write "
+        "its figures, metrics.json, results.nc (which records the resolved scenario) and summary.md. "
+        "--from-result repeats the run recorded in a results.nc.",
     )
-    run.add_argument("case", choices=sorted(CASES), help="built-in case")
-    run.add_argument("--t1", type=_positive_float, default=30.0, help="horizon in seconds (default 30)")
+    run.add_argument("scenario", nargs="?", help="case1, case2, or a scenario file")
+    run.add_argument("--from-result", type=Path, help="repeat the run recorded in this results.nc")
+    run.add_argument("--t1", type=_positive_float, default=None, help="horizon in seconds (overrides the scenario)")
+    run.add_argument(
+        "--allow-python",
+        action="store_true",
+        help="allow the scenario's Python hooks (they run code from outside the file)",
+    )
     run.add_argument("--out", type=Path, required=True, help="output folder")
+
+    init = sub.add_parser(
+        "init",
+        help="write a commented example scenario file",
+        description="Write NAME.toml: the paper's Case 1 as a scenario file, with every option explained.",
+    )
+    init.add_argument("name", help="file to write (.toml is added if missing)")
+    init.add_argument("--force", action="store_true", help="overwrite an existing file")
 
     cmp_ = sub.add_parser(
         "compare",
@@ -221,13 +285,38 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    solver = SolverOptions(method=args.method, rtol=args.rtol, atol=args.atol)
-    common = dict(alpha_dot=args.alpha_dot, solver=solver, formats=args.formats, progress=not args.no_progress)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command == "init":
+        return write_template(args.name, force=args.force)
+    try:
+        return _dispatch(args, parser)
+    except ScenarioError as exc:
+        print(f"mascot: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def write_template(name: str, *, force: bool = False) -> int:
+    """``mascot init``: write the commented example scenario."""
+    path = Path(name if name.endswith(".toml") else f"{name}.toml")
+    if path.exists() and not force:
+        print(f"mascot: error: {path} exists; pass --force to overwrite it", file=sys.stderr)
+        return 2
+    path.write_text(resources.files("mascot.scenarios").joinpath("template.toml").read_text())
+    print(f"wrote {path}; run it with: mascot run {path} --out out/{path.stem}")
+    return 0
+
+
+def _dispatch(args, parser) -> int:
+    solver_opts = dict(method=args.method, rtol=args.rtol, atol=args.atol)
+    overrides = dict(controller__alpha_dot=args.alpha_dot, **{f"solver__{k}": v for k, v in solver_opts.items()})
+    progress = not args.no_progress
     if args.command == "compare":
         if args.max_steps < 1:
-            build_parser().error("--max-steps: expected a positive integer")
-        capped = SolverOptions(method=args.method, rtol=args.rtol, atol=args.atol, max_steps=args.max_steps)
+            parser.error("--max-steps: expected a positive integer")
+        capped = SolverOptions(
+            method=args.method or "RK45", rtol=args.rtol or 1e-6, atol=args.atol or 1e-9, max_steps=args.max_steps
+        )
         report = run_comparison(
             args.case,
             args.schemes,
@@ -235,25 +324,44 @@ def main(argv: list[str] | None = None) -> int:
             t1=args.t1,
             solver=capped,
             formats=args.formats,
-            progress=not args.no_progress,
+            progress=progress,
         )
         print((args.out / "comparison.md").read_text())
         print(f"wrote {args.out}")
         return 0
     if args.command == "run":
-        report = run_case(args.case, args.out, t1=args.t1, **common)
+        if (args.scenario is None) == (args.from_result is None):
+            parser.error("give a scenario (case1, case2 or a file) or --from-result, not both")
+        if args.from_result is not None:
+            scenario = scenario_from_result(args.from_result, allow_python=args.allow_python)
+        elif args.scenario in BUILTIN:
+            scenario = builtin_scenario(args.scenario)
+        else:
+            scenario = load_scenario(args.scenario, allow_python=args.allow_python)
+        scenario = with_overrides(scenario, allow_python=args.allow_python, simulation__t1=args.t1, **overrides)
+        report = run_scenario(scenario, args.out, formats=args.formats, progress=progress)
         print(summary_markdown(report))
         print(f"wrote {args.out}")
         return 0 if report["status"] == "success" else 2
-    reports = [run_case(case, args.out / case, **common) for case in ("case1", "case2")]
-    capped = SolverOptions(method=args.method, rtol=args.rtol, atol=args.atol, max_steps=300_000)
+    reports = [
+        run_scenario(
+            with_overrides(builtin_scenario(case), **overrides),
+            args.out / case,
+            formats=args.formats,
+            progress=progress,
+        )
+        for case in ("case1", "case2")
+    ]
+    capped = SolverOptions(
+        method=args.method or "RK45", rtol=args.rtol or 1e-6, atol=args.atol or 1e-9, max_steps=300_000
+    )
     run_comparison(
         "case2",
         DEFAULT_SCHEMES,
         args.out / "comparison",
         solver=capped,
         formats=args.formats,
-        progress=not args.no_progress,
+        progress=progress,
     )
     text = "\n".join(summary_markdown(r) for r in reports)
     text += "\n" + (args.out / "comparison" / "comparison.md").read_text()

@@ -20,7 +20,8 @@ WORK_ROWS = 8
 def pack_plant(problem: Problem) -> tuple:
     """(n, indptr, indices, weights, pinning, a1, a2, act_breaks, act_slopes, act_offsets, leader)."""
     n = problem.n
-    breaks, slopes, offsets = problem.actuator.pieces()
+    # The pieces at t = 0; a time-varying actuator's schedule rewrites them at every time.
+    breaks, slopes, offsets = problem.actuator.pieces(0.0)
     indptr, indices, weights = problem.graph.csr
     return (
         np.int64(n),

@@ -33,7 +33,7 @@ import numpy as np
 from .. import _compiled
 from . import _solver
 
-PLANT_NAMES = ("f", "g", "delta1", "delta2")
+PLANT_NAMES = ("f", "g", "delta1", "delta2", "actuator")
 # Module-level integers of _solver.py that the solver loop reads (numba freezes them as constants).
 _SOLVER_CONSTANTS = (
     "RUNNING",
@@ -64,6 +64,7 @@ _TEMPLATE = """
 @njit(cache=CACHE)
 def rhs(t, y, p, dy, sig, counters):
     plant, q, work = p
+    plant_actuator(t, plant[7], plant[8], plant[9])
     n = plant[0]
     a1 = plant[5]
     a2 = plant[6]
@@ -111,6 +112,24 @@ def derive(times, states, p, signals, derivatives, counters):
 """
 
 
+def _constant_actuator(t, breaks, slopes, offsets):
+    return None
+
+
+_constant_actuator.__mascot_source__ = "def schedule(t, breaks, slopes, offsets):\n    return None\n"
+
+
+def _plant_functions(agents, schedule) -> dict[str, Callable]:
+    funcs = {name: getattr(agents, name) for name in PLANT_NAMES if name != "actuator"}
+    funcs["actuator"] = schedule if schedule is not None else _constant_actuator
+    return funcs
+
+
+def _identity(func) -> object:
+    """Memo key of a plant function: generated ones by their source, others by identity."""
+    return getattr(func, "__mascot_source__", None) or func
+
+
 class PlantKernels(NamedTuple):
     """The compiled functions of one plant; the solver ones take no ``rhs`` argument."""
 
@@ -147,6 +166,13 @@ def _solver_source() -> str:
 
 def _portable_source(func: Callable, new_name: str) -> str | None:
     """Source of ``func`` renamed ``new_name``, if it can live in another module unchanged."""
+    generated = getattr(func, "__mascot_source__", None)
+    if generated is not None:
+        # Written by mascot itself (an expression or a fault schedule): only numpy and numbers.
+        node = ast.parse(generated).body[0]
+        node.name = new_name
+        node.decorator_list = [ast.parse("njit(cache=CACHE)", mode="eval").body]
+        return "import numpy as np\n" + ast.unparse(node)
     if isinstance(func, numba.core.registry.CPUDispatcher):
         func = func.py_func
     if not isinstance(func, types.FunctionType) or func.__closure__ or func.__defaults__ or func.__kwdefaults__:
@@ -188,7 +214,7 @@ def _kernel_location(kernel: Callable) -> tuple[str, str] | None:
     return module_name, name
 
 
-def _in_memory(agents, kernel: Callable) -> PlantKernels:
+def _in_memory(funcs: dict[str, Callable], kernel: Callable) -> PlantKernels:
     namespace = {
         "np": np,
         "math": math,
@@ -200,9 +226,9 @@ def _in_memory(agents, kernel: Callable) -> PlantKernels:
         **{name: getattr(_solver, name) for name in _SOLVER_CONSTANTS},
     }
     for name in PLANT_NAMES:
-        func = getattr(agents, name)
+        func = funcs[name]
         if not isinstance(func, numba.core.registry.CPUDispatcher):
-            func = numba.njit(func)
+            func = numba.njit(getattr(func, "py_func", func))
         namespace[f"plant_{name}"] = func
     exec(compile(_TEMPLATE + "\n\n" + _solver_source(), "<mascot plant>", "exec"), namespace)
     return PlantKernels(namespace["rhs"], namespace["derive"], namespace["initial_step"], namespace["advance"], False)
@@ -235,13 +261,17 @@ def _on_disk(sources: list[str], location: tuple[str, str]) -> PlantKernels:
     return PlantKernels(module.rhs, module.derive, module.initial_step, module.advance, True)
 
 
-def plant_kernels(agents, kernel: Callable) -> PlantKernels:
-    """The compiled functions for ``agents``' plant functions and a controller kernel (memoised)."""
-    key = (*(getattr(agents, name) for name in PLANT_NAMES), kernel)
+def plant_kernels(agents, kernel: Callable, schedule: Callable | None = None) -> PlantKernels:
+    """The compiled functions for the plant functions, fault schedule and controller kernel.
+
+    Memoised per process; ``schedule`` is ``Actuator.schedule()`` (None for a constant one).
+    """
+    funcs = _plant_functions(agents, schedule)
+    key = (*(_identity(funcs[name]) for name in PLANT_NAMES), kernel)
     with _LOCK:
         if key in _LOADED:
             return _LOADED[key]
-        sources = [_portable_source(getattr(agents, name), f"plant_{name}") for name in PLANT_NAMES]
+        sources = [_portable_source(funcs[name], f"plant_{name}") for name in PLANT_NAMES]
         location = _kernel_location(kernel)
         kernels = None
         if location is not None and all(s is not None for s in sources):
@@ -250,6 +280,6 @@ def plant_kernels(agents, kernel: Callable) -> PlantKernels:
             except OSError:
                 kernels = None  # an unwritable cache folder: compile in memory instead
         if kernels is None:
-            kernels = _in_memory(agents, kernel)
+            kernels = _in_memory(funcs, kernel)
         _LOADED[key] = kernels
         return kernels

@@ -85,6 +85,7 @@ def simulate(
     solver: SolverOptions | None = None,
     progress: bool = False,
     throw: bool = False,
+    metadata: dict | None = None,
 ) -> SimulationResult:
     """Integrate the closed loop of ``problem`` under ``controller`` from t0 to t1.
 
@@ -105,6 +106,8 @@ def simulate(
     throw : bool
         Raise ``SimulationError`` (carrying the partial result) when the solve fails, instead of
         returning a result whose ``status`` says so.
+    metadata : dict, optional
+        Extra entries for ``result.attrs`` (for example the scenario the run came from).
 
     Returns
     -------
@@ -128,7 +131,7 @@ def simulate(
     start = time.perf_counter()
     p = pack(problem, controller)
     y = initial_state(problem, controller)
-    kernels = plant_kernels(problem.agents, type(controller).kernel)
+    kernels = plant_kernels(problem.agents, type(controller).kernel, problem.actuator.schedule())
     rhs = kernels.rhs
     tab = _solver.tableau(solver.method)
     counter_names = ("nfev", *controller.counter_names)
@@ -205,6 +208,7 @@ def simulate(
         "t0": t0,
         "t1": t1,
         **{f"solver_{k}": v for k, v in asdict(solver).items()},
+        **(metadata or {}),
     }
     result = SimulationResult(t_out, signals, states, status, message, stats, attrs)
     if throw and not result.success:

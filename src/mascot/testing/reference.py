@@ -41,8 +41,8 @@ class ReferenceModel:
         self.pin = problem.graph.pinning
         self.nbrs = [list(np.flatnonzero(self.adj[i] > 0)) for i in range(self.n)]
         act = problem.actuator
-        if not isinstance(act, (DeadZone, NoFault)):
-            raise NotImplementedError("the reference transcribes the dead-zone and the fault-free actuator")
+        if not isinstance(act, (DeadZone, NoFault)) or act.time_varying:
+            raise NotImplementedError("the reference transcribes the constant dead-zone and the fault-free actuator")
         self.act = act
 
     # --- pieces -------------------------------------------------------------------------
