@@ -21,6 +21,18 @@ def test_readme_python_example_runs():
         exec(compile(block, "README.md", "exec"), {})
 
 
+def test_readme_scenario_example_loads_and_runs():
+    import mascot
+    from mascot.scenario import loads_scenario
+
+    text = (ROOT / "README.md").read_text()
+    (block,) = re.findall(r"```toml\n(.*?)```", text, flags=re.S)
+    sc = loads_scenario(block, source="three-ships.toml")
+    assert sc.problem.n == 3 and sc.problem.actuator.time_varying
+    r = mascot.simulate(sc.problem, sc.controller, t1=2.0, solver=sc.solver)
+    assert r.success
+
+
 def test_readme_quick_start_commands_match_ci():
     text = (ROOT / "README.md").read_text()
     quick = text.split("## Quick start", 1)[1].split("```", 2)[1]
