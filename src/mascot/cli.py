@@ -30,6 +30,8 @@ LABELS = {
 # Case 2's output is the ship's heading and its derivative the yaw rate.
 UNITS = {"case1": None, "case2": {"x": "rad", "dx": "rad", "v": "rad/s", "alpha": "rad/s"}}
 DEFAULT_SCHEMES = ("scheme1", "scheme2", "fixed+", "fixed-")
+# Each compared run stops after this many steps, so a scheme that stiffens ends with a status.
+COMPARISON_MAX_STEPS = 300_000
 
 
 def with_overrides(scenario: Scenario, *, allow_python: bool = False, **changes) -> Scenario:
@@ -277,8 +279,8 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument(
         "--max-steps",
         type=int,
-        default=300_000,
-        help="stop a run after this many steps (default 300000), so a stiff scheme ends with a status",
+        default=COMPARISON_MAX_STEPS,
+        help=f"stop a run after this many steps (default {COMPARISON_MAX_STEPS}), so a stiff scheme ends with a status",
     )
     cmp_.add_argument("--out", type=Path, required=True, help="output folder")
     return parser
@@ -307,6 +309,17 @@ def write_template(name: str, *, force: bool = False) -> int:
     return 0
 
 
+def _capped_solver(args, max_steps: int) -> SolverOptions:
+    """The comparison's solver: the command line's options (or the defaults) and a step cap."""
+    defaults = SolverOptions()
+    return SolverOptions(
+        method=args.method or defaults.method,
+        rtol=args.rtol or defaults.rtol,
+        atol=args.atol or defaults.atol,
+        max_steps=max_steps,
+    )
+
+
 def _dispatch(args, parser) -> int:
     solver_opts = dict(method=args.method, rtol=args.rtol, atol=args.atol)
     overrides = dict(controller__alpha_dot=args.alpha_dot, **{f"solver__{k}": v for k, v in solver_opts.items()})
@@ -314,9 +327,7 @@ def _dispatch(args, parser) -> int:
     if args.command == "compare":
         if args.max_steps < 1:
             parser.error("--max-steps: expected a positive integer")
-        capped = SolverOptions(
-            method=args.method or "RK45", rtol=args.rtol or 1e-6, atol=args.atol or 1e-9, max_steps=args.max_steps
-        )
+        capped = _capped_solver(args, args.max_steps)
         report = run_comparison(
             args.case,
             args.schemes,
@@ -352,9 +363,7 @@ def _dispatch(args, parser) -> int:
         )
         for case in ("case1", "case2")
     ]
-    capped = SolverOptions(
-        method=args.method or "RK45", rtol=args.rtol or 1e-6, atol=args.atol or 1e-9, max_steps=300_000
-    )
+    capped = _capped_solver(args, COMPARISON_MAX_STEPS)
     run_comparison(
         "case2",
         DEFAULT_SCHEMES,
