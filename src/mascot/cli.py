@@ -1,4 +1,4 @@
-"""The ``mascot`` command line: reproduce the paper, or run one case."""
+"""The ``mascot`` command line: reproduce the paper, run a case or scenario file, compare schemes."""
 
 from __future__ import annotations
 
