@@ -90,7 +90,8 @@ def _cyrk(problem, controller, t1, result):
     from mascot.simulation._engine import initial_state, pack
     from mascot.simulation._plant import plant_kernels
 
-    rhs = plant_kernels(problem.agents, type(controller).kernel, problem.actuator.schedule()).rhs
+    schedule = problem.actuator.schedule()
+    rhs = plant_kernels(problem.agents, type(controller).kernel, schedule, len(controller.pack(problem))).rhs
     p = pack(problem, controller)
     y0 = initial_state(problem, controller)
 

@@ -8,7 +8,8 @@ from mascot.simulation._plant import plant_kernels
 
 def evaluate(problem, controller, t, y):
     """(dy, signals dict) of the compiled closed loop at one (t, y)."""
-    rhs = plant_kernels(problem.agents, type(controller).kernel, problem.actuator.schedule()).rhs
+    schedule = problem.actuator.schedule()
+    rhs = plant_kernels(problem.agents, type(controller).kernel, schedule, len(controller.pack(problem))).rhs
     p = pack(problem, controller)
     names = signal_names(controller)
     dy = np.empty_like(y)

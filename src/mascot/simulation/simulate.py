@@ -131,7 +131,7 @@ def simulate(
     start = time.perf_counter()
     p = pack(problem, controller)
     y = initial_state(problem, controller)
-    kernels = plant_kernels(problem.agents, type(controller).kernel, problem.actuator.schedule())
+    kernels = plant_kernels(problem.agents, type(controller).kernel, problem.actuator.schedule(), len(p[1]))
     rhs = kernels.rhs
     tab = _solver.tableau(solver.method)
     counter_names = ("nfev", *controller.counter_names)

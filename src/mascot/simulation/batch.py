@@ -1,0 +1,198 @@
+"""``simulate_batch``: many variants of one problem as parallel compiled loops over runs.
+
+Each run integrates with its own adaptive step size (not in lockstep), on all cores through
+numba's ``prange``, in chunks that bound the memory held at once.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..analysis.metrics import tracking_metrics
+from ..control.base import Controller
+from ..problem.problem import Problem
+from . import _solver
+from ._engine import initial_state, pack, signal_names, start_filters
+from ._plant import plant_kernels
+from .result import SimulationResult
+from .simulate import _STATUS_NAMES, SolverOptions, _grid
+
+__all__ = ["simulate_batch", "BatchResult", "apply_variation"]
+
+_SECTIONS = ("agents", "fault", "controller")
+
+
+@dataclass(frozen=True, eq=False)
+class BatchResult:
+    """Outcome of every run of a batch.
+
+    Attributes
+    ----------
+    rows : list of dict
+        Per run: its index, the variation, status, t_final, steps and the overall (worst-agent)
+        tracking metrics.
+    results : list of SimulationResult or None
+        The trajectories, when ``keep_results=True``.
+    wall_time_s : float
+        Time of the whole batch (s), compile included.
+    """
+
+    rows: list
+    results: list | None
+    wall_time_s: float
+
+
+def apply_variation(problem: Problem, controller: Controller, variation: dict) -> tuple[Problem, Controller]:
+    """Problem and controller with ``{"agents.a1": ..., "fault.omega": ..., "controller.rho1": ...}`` set."""
+    agents_kw, fault_kw, ctrl_kw = {}, {}, {}
+    for key, value in variation.items():
+        section, _, name = key.partition(".")
+        if section not in _SECTIONS or not name:
+            raise ValueError(
+                f"variations: unknown key {key!r}; use agents.<field>, fault.<field> or controller.<field>"
+            )
+        {"agents": agents_kw, "fault": fault_kw, "controller": ctrl_kw}[section][name] = value
+    try:
+        agents = replace(problem.agents, **agents_kw) if agents_kw else problem.agents
+        actuator = replace(problem.actuator, **fault_kw) if fault_kw else problem.actuator
+        controller = replace(controller, **ctrl_kw) if ctrl_kw else controller
+    except TypeError as exc:
+        raise ValueError(f"variations: {exc}") from None
+    return replace(problem, agents=agents, actuator=actuator), controller
+
+
+def _stack(packed: list, path: str) -> tuple:
+    """Stack each entry of equally shaped packed tuples along a new leading run axis."""
+    out = []
+    for k in range(len(packed[0])):
+        items = [np.asarray(p[k]) for p in packed]
+        shapes = {item.shape for item in items}
+        if len(shapes) != 1:
+            raise ValueError(f"variations: {path}[{k}] changes shape between runs ({sorted(shapes)})")
+        out.append(np.ascontiguousarray(np.stack(items)))
+    return tuple(out)
+
+
+def simulate_batch(
+    problem: Problem,
+    controller: Controller,
+    variations: Sequence[dict],
+    *,
+    t1: float,
+    t0: float = 0.0,
+    saveat=None,
+    solver: SolverOptions | None = None,
+    chunk_size: int = 64,
+    keep_results: bool = False,
+) -> BatchResult:
+    """Run every variation of one problem structure in parallel compiled loops.
+
+    Parameters
+    ----------
+    problem, controller : Problem, Controller
+        The base run.
+    variations : sequence of dict
+        Per run, the settings that differ, e.g. ``{"agents.a2": [2, -2, 2, 2]}``; keys are
+        ``agents.<field>``, ``fault.<field>`` or ``controller.<field>``. The plant functions, the
+        graph and the shapes must stay the same.
+    t1, t0, saveat, solver
+        As in ``simulate``.
+    chunk_size : int
+        Runs held in memory at once.
+    keep_results : bool
+        Also return each run's ``SimulationResult``.
+
+    Returns
+    -------
+    BatchResult
+        One row per run (status and worst-agent metrics), in the order of ``variations``.
+    """
+    start = time.perf_counter()
+    solver = SolverOptions() if solver is None else solver
+    if int(chunk_size) != chunk_size or chunk_size < 1:
+        raise ValueError(f"chunk_size: expected a positive integer, got {chunk_size!r}")
+    grid = _grid(float(t0), float(t1), saveat)
+    tab = _solver.tableau(solver.method)
+    order = 4 if solver.method == "RK45" else 7
+    names = signal_names(controller)
+    counter_names = ("nfev", *controller.counter_names)
+    rows, results = [], [] if keep_results else None
+    kernels = None
+    for first in range(0, len(variations), chunk_size):
+        chunk = variations[first : first + chunk_size]
+        pairs = [apply_variation(problem, controller, v) for v in chunk]
+        for prob, _ in pairs:
+            if prob.agents.f is not problem.agents.f or prob.graph is not problem.graph:
+                raise ValueError("variations: the plant functions and the graph must be the same in every run")
+        packed = [pack(prob, ctrl) for prob, ctrl in pairs]
+        if kernels is None:
+            kernels = plant_kernels(
+                problem.agents, type(controller).kernel, problem.actuator.schedule(), len(packed[0][1])
+            )
+        y0 = []
+        for (prob, ctrl), p in zip(pairs, packed, strict=True):
+            y = initial_state(prob, ctrl)
+            start_filters(t0, y, prob, ctrl, kernels.rhs, p)
+            y0.append(y)
+        runs = len(chunk)
+        plant = _stack([p[0] for p in packed], "plant")
+        q = _stack([p[1] for p in packed], "controller")
+        work = np.ascontiguousarray(np.stack([p[2] for p in packed]))
+        y = np.ascontiguousarray(np.stack(y0))
+        fy = np.empty_like(y)
+        st = np.zeros((runs, 6))
+        st[:, _solver.ST_T] = t0
+        out = np.full((runs, grid.size, y.shape[1]), np.nan)
+        if grid[0] == t0:
+            out[:, 0] = y
+            st[:, _solver.ST_GRID] = 1
+        counters = np.zeros((runs, len(counter_names)))
+        kernels.run_batch(
+            plant, q, work, y, fy, st, grid, out, tab, solver.rtol, solver.atol, order,
+            int(solver.max_steps), solver.max_abs_state, counters, float(t0), float(t1),
+        )  # fmt: skip
+        for r in range(runs):
+            n_saved = int(st[r, _solver.ST_GRID])
+            p_r = (tuple(a[r] for a in plant), tuple(a[r] for a in q), work[r])
+            sig = np.zeros((n_saved, len(names), problem.n))
+            kernels.derive(
+                grid[:n_saved],
+                out[r, :n_saved],
+                p_r,
+                sig,
+                np.zeros((n_saved, y.shape[1])),
+                np.zeros(len(counter_names)),
+            )
+            status = _STATUS_NAMES[int(st[r, _solver.ST_STATUS])]
+            result = SimulationResult(
+                grid[:n_saved],
+                {name: np.ascontiguousarray(sig[:, k, :]) for k, name in enumerate(names)},
+                out[r, :n_saved],
+                status,
+                _solver.STATUS_MESSAGES[int(st[r, _solver.ST_STATUS])],
+                {"steps": int(st[r, _solver.ST_STEPS]), "t_final": float(st[r, _solver.ST_T])},
+                {"problem": problem.name, **pairs[r][1].describe()},
+            )
+            metrics = tracking_metrics(result)
+            rows.append(
+                {
+                    "run": first + r,
+                    **{k: _plain(v) for k, v in chunk[r].items()},
+                    "status": status,
+                    "t_final": float(st[r, _solver.ST_T]),
+                    "steps": int(st[r, _solver.ST_STEPS]),
+                    **metrics["overall"],
+                }
+            )
+            if keep_results:
+                results.append(result)
+    return BatchResult(rows, results, time.perf_counter() - start)
+
+
+def _plain(value):
+    arr = np.asarray(value)
+    return arr.item() if arr.ndim == 0 else str(arr.tolist())
