@@ -19,7 +19,7 @@ from .control import (
     nussbaum,
 )
 from .problem import Agents, DeadZone, Graph, Leader, NoFault, Problem
-from .simulation import SimulationError, SimulationResult, SolverOptions, simulate
+from .simulation import SimulationError, SimulationResult, SolverOptions, simulate, simulate_batch
 
 __version__ = "0.1.0"
 
@@ -48,4 +48,5 @@ __all__ = [
     "nussbaum",
     "paper_controller",
     "simulate",
+    "simulate_batch",
 ]

@@ -10,6 +10,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
+import numba
 import numpy as np
 
 from ..analysis.metrics import tracking_metrics
@@ -86,7 +87,7 @@ def simulate_batch(
     t0: float = 0.0,
     saveat=None,
     solver: SolverOptions | None = None,
-    chunk_size: int = 64,
+    chunk_size: int = 256,
     keep_results: bool = False,
 ) -> BatchResult:
     """Run every variation of one problem structure in parallel compiled loops.
@@ -151,10 +152,12 @@ def simulate_batch(
             out[:, 0] = y
             st[:, _solver.ST_GRID] = 1
         counters = np.zeros((runs, len(counter_names)))
-        kernels.run_batch(
-            plant, q, work, y, fy, st, grid, out, tab, solver.rtol, solver.atol, order,
-            int(solver.max_steps), solver.max_abs_state, counters, float(t0), float(t1),
-        )  # fmt: skip
+        # Runs differ in cost by orders of magnitude: hand them out one at a time, not in blocks.
+        with numba.parallel_chunksize(1):
+            kernels.run_batch(
+                plant, q, work, y, fy, st, grid, out, tab, solver.rtol, solver.atol, order,
+                int(solver.max_steps), solver.max_abs_state, counters, float(t0), float(t1),
+            )  # fmt: skip
         for r in range(runs):
             n_saved = int(st[r, _solver.ST_GRID])
             p_r = (tuple(a[r] for a in plant), tuple(a[r] for a in q), work[r])
