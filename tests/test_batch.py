@@ -40,5 +40,9 @@ def test_batch_rejects_bad_variations():
         simulate_batch(problem, controller, [{"plant.a1": 1.0}], t1=1.0)
     with pytest.raises(ValueError, match=r"^variations: .*unexpected keyword argument 'rho'"):
         simulate_batch(problem, controller, [{"controller.rho": 1.0}], t1=1.0)
+    with pytest.raises(ValueError, match=r"^variations: agents\.g must be the same in every run"):
+        simulate_batch(problem, controller, [{"agents.g": mascot.problem.zero_drift}], t1=1.0)
+    with pytest.raises(ValueError, match=r"^variations: \['fault\.onset'\] change the compiled schedule"):
+        simulate_batch(problem, controller, [{"fault.onset": 1.0}], t1=1.0)
     with pytest.raises(ValueError, match=r"^chunk_size: expected a positive integer"):
         simulate_batch(problem, controller, [{}], t1=1.0, chunk_size=0)

@@ -66,6 +66,25 @@ def apply_variation(problem: Problem, controller: Controller, variation: dict) -
     return replace(problem, agents=agents, actuator=actuator), controller
 
 
+def _schedule_key(actuator):
+    schedule = actuator.schedule()
+    return None if schedule is None else schedule.__mascot_source__
+
+
+def _check_same_structure(base: Problem, varied: Problem, variation: dict) -> None:
+    """Every run shares the compiled code: same plant functions, graph and fault schedule."""
+    for name in ("f", "g", "delta1", "delta2"):
+        if getattr(varied.agents, name) is not getattr(base.agents, name):
+            raise ValueError(f"variations: agents.{name} must be the same in every run (it is compiled once)")
+    if varied.graph is not base.graph:
+        raise ValueError("variations: the graph must be the same in every run")
+    if _schedule_key(varied.actuator) != _schedule_key(base.actuator):
+        raise ValueError(
+            f"variations: {sorted(k for k in variation if k.startswith('fault.'))} change the compiled schedule of "
+            "a time-varying fault; run such variants in separate batches"
+        )
+
+
 def _stack(packed: list, path: str) -> tuple:
     """Stack each entry of equally shaped packed tuples along a new leading run axis."""
     out = []
@@ -126,9 +145,8 @@ def simulate_batch(
     for first in range(0, len(variations), chunk_size):
         chunk = variations[first : first + chunk_size]
         pairs = [apply_variation(problem, controller, v) for v in chunk]
-        for prob, _ in pairs:
-            if prob.agents.f is not problem.agents.f or prob.graph is not problem.graph:
-                raise ValueError("variations: the plant functions and the graph must be the same in every run")
+        for variation, (prob, _) in zip(chunk, pairs, strict=True):
+            _check_same_structure(problem, prob, variation)
         packed = [pack(prob, ctrl) for prob, ctrl in pairs]
         if kernels is None:
             kernels = plant_kernels(
