@@ -7,6 +7,8 @@ import re
 import numpy as np
 import pytest
 import tomli_w
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import mascot
 from mascot.cli import main
@@ -150,6 +152,50 @@ def test_unreadable_text_gets_one_line_errors(text, pattern):
     with pytest.raises(ScenarioError, match=pattern) as info:
         loads_scenario(text, source="s.toml")
     assert "\n" not in str(info.value)
+
+
+def test_a_scenario_without_fault_and_with_scheme2_runs(tmp_path):
+    data = variant("fault", DELETE)
+    data["controller"] = {"scheme": "scheme2", "c1": 2.0, "c2": 4.0, "l2": 50.0, "kappa": 1.0}
+    path = tmp_path / "s2.toml"
+    path.write_text(tomli_w.dumps(data))
+    assert main(["run", str(path), "--out", str(tmp_path / "o"), "--no-progress"]) == 0
+    sc = load_scenario(path)
+    assert isinstance(sc.problem.actuator, mascot.NoFault) and sc.settings["fault"] == {"type": "none"}
+    assert isinstance(sc.controller, mascot.Scheme2)
+
+
+VALUES = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-3, 3),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.text(max_size=12),
+    st.lists(st.floats(-2, 2), max_size=5),
+    st.dictionaries(st.text(max_size=6), st.integers(), max_size=2),
+)
+
+
+def _paths(data, prefix=""):
+    for key, value in data.items():
+        path = f"{prefix}{key}"
+        yield path
+        if isinstance(value, dict):
+            yield from _paths(value, path + ".")
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.sampled_from(sorted(_paths(BASE))), VALUES)
+def test_any_single_bad_value_gives_a_scenario_error_or_a_valid_scenario(path, value):
+    data = variant(path, DELETE if value is None else value)
+    try:
+        text = tomli_w.dumps(data)
+    except (TypeError, ValueError):
+        return  # not representable in TOML
+    try:
+        loads_scenario(text, source="fuzz.toml")
+    except ScenarioError as exc:
+        assert "\n" not in str(exc) and str(exc).startswith("fuzz.toml: ")
 
 
 def test_base_scenario_is_valid_and_fills_defaults():

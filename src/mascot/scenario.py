@@ -366,9 +366,13 @@ def _fault(r: _Reader, raw) -> tuple[dict, object]:
         else:
             values[name] = r.number(value, path, positive=name in POSITIVE_FAULT_PARAMS)
             out[name] = values[name]
+    if kind == "none":
+        if "onset" in raw:
+            r.fail("fault.onset", "not used with type = 'none'")
+        return {"type": kind}, NoFault()
     try:
         return out, cls(**values, onset=out["onset"])
-    except ValueError as exc:
+    except (ValueError, TypeError) as exc:
         r.fail("fault", str(exc))
 
 

@@ -106,7 +106,8 @@ def paper_figures(
     Returns
     -------
     list of Path
-        The written files, named ``fig<NN>_<signal>.<format>``.
+        The written files, named ``fig<NN>_<signal>.<format>``; signals the controller does not
+        have are skipped.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -116,6 +117,8 @@ def paper_figures(
     paths = []
     status = "" if result.success else f" [stopped: {result.status} at t = {result.t[-1]:.3g} s]"
     for k, (name, _, title) in enumerate(PAPER_FIGURES):
+        if name not in result.signals:
+            continue  # a controller without this signal (Scheme 2 has no weight vectors)
         number = first_number + k
         fig, ax = plt.subplots(figsize=(7.0, 4.0), layout="constrained")
         plot_signal(result, name, ax, title=f"Fig. {number} ({label}): {title}{status}", units=units)
