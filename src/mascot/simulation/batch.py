@@ -17,10 +17,10 @@ from ..analysis.metrics import tracking_metrics
 from ..control.base import Controller
 from ..problem.problem import Problem
 from . import _solver
-from ._engine import initial_state, pack, signal_names, start_filters
+from ._engine import initial_state, pack, start_filters
 from ._plant import plant_kernels
 from .result import SimulationResult
-from .simulate import _STATUS_NAMES, SolverOptions, _grid
+from .simulate import SolverOptions, _grid, derived_signals, status_message
 
 __all__ = ["simulate_batch", "BatchResult", "apply_variation"]
 
@@ -137,8 +137,6 @@ def simulate_batch(
         raise ValueError(f"chunk_size: expected a positive integer, got {chunk_size!r}")
     grid = _grid(float(t0), float(t1), saveat)
     tab = _solver.tableau(solver.method)
-    order = 4 if solver.method == "RK45" else 7
-    names = signal_names(controller)
     counter_names = ("nfev", *controller.counter_names)
     rows, results = [], [] if keep_results else None
     kernels = None
@@ -173,31 +171,16 @@ def simulate_batch(
         # Runs differ in cost by orders of magnitude: hand them out one at a time, not in blocks.
         with numba.parallel_chunksize(1):
             kernels.run_batch(
-                plant, q, work, y, fy, st, grid, out, tab, solver.rtol, solver.atol, order,
+                plant, q, work, y, fy, st, grid, out, tab, solver.rtol, solver.atol, tab[-1],
                 int(solver.max_steps), solver.max_abs_state, counters, float(t0), float(t1),
             )  # fmt: skip
         for r in range(runs):
-            n_saved = int(st[r, _solver.ST_GRID])
             p_r = (tuple(a[r] for a in plant), tuple(a[r] for a in q), work[r])
-            sig = np.zeros((n_saved, len(names), problem.n))
-            kernels.derive(
-                grid[:n_saved],
-                out[r, :n_saved],
-                p_r,
-                sig,
-                np.zeros((n_saved, y.shape[1])),
-                np.zeros(len(counter_names)),
-            )
-            status = _STATUS_NAMES[int(st[r, _solver.ST_STATUS])]
-            result = SimulationResult(
-                grid[:n_saved],
-                {name: np.ascontiguousarray(sig[:, k, :]) for k, name in enumerate(names)},
-                out[r, :n_saved],
-                status,
-                _solver.STATUS_MESSAGES[int(st[r, _solver.ST_STATUS])],
-                {"steps": int(st[r, _solver.ST_STEPS]), "t_final": float(st[r, _solver.ST_T])},
-                {"problem": problem.name, **pairs[r][1].describe()},
-            )
+            t_out, states, signals = derived_signals(kernels, pairs[r][1], problem.n, grid, out[r], st[r], p_r)
+            status, message = status_message(st[r])
+            stats = {"steps": int(st[r, _solver.ST_STEPS]), "t_final": float(st[r, _solver.ST_T])}
+            attrs = {"problem": problem.name, **pairs[r][1].describe()}
+            result = SimulationResult(t_out, signals, states, status, message, stats, attrs)
             metrics = tracking_metrics(result)
             rows.append(
                 {

@@ -148,8 +148,7 @@ def simulate(
         ) from exc
     start_filters(t0, y, problem, controller, rhs, p)
     rhs(t0, y, p, fy, np.empty((0, 0)), counters)
-    order = 5 if solver.method == "RK45" else 8
-    h0 = kernels.initial_step(t0, y, fy, p, solver.rtol, solver.atol, order - 1, t1 - t0, counters)
+    h0 = kernels.initial_step(t0, y, fy, p, solver.rtol, solver.atol, tab[-1], t1 - t0, counters)
     out = np.full((grid.size, y.size), np.nan)
     st = np.array([t0, h0, 0.0, 0.0, 0.0, 0.0])
     if grid[0] == t0:
@@ -174,15 +173,7 @@ def simulate(
         bar.close()
     solve_time = time.perf_counter() - start
 
-    status_code = int(st[_solver.ST_STATUS])
-    n_saved = int(st[_solver.ST_GRID])
-    t_out = grid[:n_saved]
-    states = out[:n_saved]
-    names = signal_names(controller)
-    signals_arr = np.zeros((n_saved, len(names), problem.n))
-    derivs = np.zeros_like(states)
-    kernels.derive(t_out, states, p, signals_arr, derivs, np.zeros(len(counter_names)))
-    signals = {name: np.ascontiguousarray(signals_arr[:, k, :]) for k, name in enumerate(names)}
+    t_out, states, signals = derived_signals(kernels, controller, problem.n, grid, out, st, p)
 
     stats = {
         "steps": int(st[_solver.ST_STEPS]),
@@ -193,10 +184,7 @@ def simulate(
         "cached_on_disk": kernels.cached_on_disk,
         "solve_time_s": solve_time,
     }
-    status = _STATUS_NAMES[status_code]
-    message = _solver.STATUS_MESSAGES[status_code]
-    if status != "success":
-        message = f"{message} at t = {st[_solver.ST_T]:.6g} s"
+    status, message = status_message(st)
     if stats.get("alpha_dot_ambiguous") or stats.get("alpha_dot_failures"):
         message += (
             f"; exact alpha-dot: {stats['alpha_dot_ambiguous']} evaluations without a guaranteed unique root, "
@@ -214,6 +202,27 @@ def simulate(
     if throw and not result.success:
         raise SimulationError(message, result)
     return result
+
+
+def derived_signals(kernels, controller: Controller, n: int, grid, out, st, p) -> tuple:
+    """(times, states, signals) of one solve: the saved states up to where it stopped, and every
+    named signal computed from them by the same compiled function as the right-hand side."""
+    n_saved = int(st[_solver.ST_GRID])
+    t_out, states = grid[:n_saved], out[:n_saved]
+    names = signal_names(controller)
+    signals_arr = np.zeros((n_saved, len(names), n))
+    counters = np.zeros(1 + len(controller.counter_names))
+    kernels.derive(t_out, states, p, signals_arr, np.zeros_like(states), counters)
+    return t_out, states, {name: np.ascontiguousarray(signals_arr[:, k, :]) for k, name in enumerate(names)}
+
+
+def status_message(st) -> tuple[str, str]:
+    """(status, message) of a solver state array."""
+    code = int(st[_solver.ST_STATUS])
+    message = _solver.STATUS_MESSAGES[code]
+    if code != _solver.SUCCESS:
+        message = f"{message} at t = {st[_solver.ST_T]:.6g} s"
+    return _STATUS_NAMES[code], message
 
 
 def _progress_bar(total: float, problem: Problem, controller: Controller):
