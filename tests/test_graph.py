@@ -71,3 +71,26 @@ def test_random_trees_satisfy_assumption_3(n, seed):
     assert abs(np.linalg.det(g.H)) > 0.5
     indptr, indices, weights = g.csr
     assert indptr[-1] == n - 1 and np.all(weights == 1)
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(2, 40), seed=st.integers(0, 2**31 - 1), data=st.data())
+def test_random_digraphs_have_a_spanning_tree_and_the_asked_edges(n, seed, data):
+    extra = data.draw(st.integers(0, min(3 * n, (n - 1) ** 2)))
+    g = Graph.random_digraph(n, extra_edges=extra, seed=seed)
+    indptr, indices, _ = g.csr
+    assert indptr[-1] == n - 1 + extra
+    assert not np.any(indices == np.repeat(np.arange(n), np.diff(indptr)))  # no self-loops
+    # Assumption 3 holds: every eigenvalue of H has a positive real part.
+    assert np.linalg.eigvals(g.H).real.min() > 0
+    again = Graph.random_digraph(n, extra_edges=extra, seed=seed)
+    np.testing.assert_array_equal(again.adjacency, g.adjacency)
+
+
+def test_random_digraph_rejects_bad_sizes():
+    with pytest.raises(ValueError, match="extra_edges: a graph of 3 followers has room for 4"):
+        Graph.random_digraph(3, extra_edges=5)
+    with pytest.raises(ValueError, match="n: expected a positive integer"):
+        Graph.random_digraph(0)
+    g = Graph.random_digraph(3000, seed=1)
+    assert g.csr[0][-1] == 2 * 3000 - 1

@@ -45,6 +45,14 @@ def leader_eval(t, packed):
 
 
 @njit(cache=True)
+def fast_tanh(x):
+    """tanh from one exp: about twice as fast as libm's tanh, error within a few 1e-16 absolute."""
+    e = math.exp(-2.0 * abs(x))
+    t = (1.0 - e) / (1.0 + e)
+    return t if x >= 0.0 else -t
+
+
+@njit(cache=True)
 def nussbaum_eval(code, k):
     """(N(k), N'(k)) of the Nussbaum function with the given code (see control/nussbaum.py)."""
     if code == 0:

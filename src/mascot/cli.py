@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import copy
 import json
+import signal
 import sys
 from importlib import resources
 from pathlib import Path
@@ -19,6 +20,7 @@ from .control.scheme2 import RECONSTRUCTION_NOTE
 from .plotting import comparison_figures, paper_figures
 from .scenario import BUILTIN, Scenario, ScenarioError, builtin_scenario, load_scenario, loads_scenario
 from .simulation import SolverOptions, simulate
+from .studies.spec import BUILTIN_SWEEPS
 
 FIRST_FIGURE = {"case1": 3, "case2": 10}
 LABELS = {
@@ -235,9 +237,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="run both of the paper's cases and write figures and metrics",
         description="Run Case 1 and Case 2 over 30 s and write DIR/case1/ and DIR/case2/ with the paper's "
         "figures (3-9 and 10-16), metrics.json, results.nc and summary.md; DIR/comparison/ with the "
-        "comparison of schemes on Case 2 (Figures 17-18, see `mascot compare`); and DIR/summary.md.",
+        "comparison of schemes on Case 2 (Figures 17-18, see `mascot compare`); DIR/directions/ with the "
+        "study of all 256 sign patterns of Case 1's control directions (see `mascot sweep`); and DIR/summary.md.",
     )
     rep.add_argument("--out", type=Path, required=True, help="output folder")
+    rep.add_argument(
+        "--skip-directions", action="store_true", help="leave out the 256-run direction study (about 1 minute)"
+    )
 
     run = sub.add_parser(
         "run",
@@ -283,6 +289,42 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"stop a run after this many steps (default {COMPARISON_MAX_STEPS}), so a stiff scheme ends with a status",
     )
     cmp_.add_argument("--out", type=Path, required=True, help="output folder")
+
+    sweep = sub.add_parser(
+        "sweep",
+        help="run a study: every sign pattern, a grid, random draws (resumable)",
+        description="Run every run of a sweep file (see mascot.studies.spec; built-in: "
+        f"{', '.join(BUILTIN_SWEEPS)}) in worker processes, or on a Dask cluster, and write DIR/runs.parquet "
+        "(one row per run: what varied, status, metrics), written chunk by chunk under DIR/parts/, and the "
+        "study report DIR/report/ (study.md and figures). An interrupted sweep (Ctrl-C, SIGTERM) keeps every "
+        "finished chunk; the same command resumes it.",
+    )
+    sweep.add_argument("spec", help=f"a sweep file, or a built-in sweep ({', '.join(BUILTIN_SWEEPS)})")
+    sweep.add_argument("--out", type=Path, required=True, help="output folder (resumed if it holds this sweep)")
+    sweep.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    sweep.add_argument(
+        "--dask",
+        default=None,
+        metavar="ADDRESS",
+        help="send the chunks to the Dask scheduler at ADDRESS (e.g. tcp://host:8786), or 'local' for a LocalCluster",
+    )
+    sweep.add_argument("--formats", type=_formats, default=("png",), help="figure formats of the report")
+    sweep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    sweep.add_argument(
+        "--allow-python",
+        action="store_true",
+        help="allow Python hooks in the base scenario (they run code from outside the file)",
+    )
+
+    report = sub.add_parser(
+        "report",
+        help="write the study report of a finished sweep",
+        description="Read DIR/runs.parquet and write study.md and the figures (sign-pattern heat map, metric "
+        "distributions, 2-D parameter map when two settings vary on a grid) to DIR/report/ or --out.",
+    )
+    report.add_argument("folder", type=Path, help="the sweep's output folder")
+    report.add_argument("--out", type=Path, default=None, help="report folder (default FOLDER/report)")
+    report.add_argument("--formats", type=_formats, default=("png",), help="figure formats, e.g. png,pdf")
     return parser
 
 
@@ -291,11 +333,70 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command == "init":
         return write_template(args.name, force=args.force)
+    if args.command in ("sweep", "report"):
+        try:
+            return run_study(args) if args.command == "sweep" else _report(args)
+        except ScenarioError as exc:
+            print(f"mascot: error: {exc}", file=sys.stderr)
+            return 2
     try:
         return _dispatch(args, parser)
     except ScenarioError as exc:
         print(f"mascot: error: {exc}", file=sys.stderr)
         return 2
+
+
+def run_direction_study(out: Path, *, formats: tuple[str, ...] = ("png",), progress: bool = True, workers=None):
+    """The built-in direction study (every sign pattern of Case 1) into ``out``; returns its outcome."""
+    from .studies import builtin_sweep, run_sweep, write_report
+
+    outcome = run_sweep(builtin_sweep("directions-case1"), out, workers=workers, progress=progress)
+    if outcome.complete:
+        write_report(out, out / "report", formats=formats)
+    return outcome
+
+
+def run_study(args) -> int:
+    """``mascot sweep``: run or resume a sweep, then write its report."""
+    from .studies import BUILTIN_SWEEPS, builtin_sweep, load_sweep, run_sweep, write_report
+
+    if args.workers is not None and args.workers < 1:
+        print("mascot: error: --workers: expected a positive integer", file=sys.stderr)
+        return 2
+    if args.spec in BUILTIN_SWEEPS:
+        spec = builtin_sweep(args.spec)
+    else:
+        spec = load_sweep(args.spec, allow_python=args.allow_python)
+    where = f"Dask ({args.dask})" if args.dask else "worker processes"
+    print(f"sweep {spec.name}: {spec.runs} runs in chunks of {spec.chunk_size}, on {where}", flush=True)
+    outcome = run_sweep(spec, args.out, workers=args.workers, dask=args.dask, progress=not args.no_progress)
+    if outcome.interrupted:
+        print(
+            f"interrupted by {outcome.interrupted}: {outcome.runs_done} of {outcome.runs} runs are on disk in "
+            f"{args.out}; run the same command to resume",
+            file=sys.stderr,
+        )
+        return 128 + int(getattr(signal, outcome.interrupted))
+    report = write_report(args.out, args.out / "report", formats=args.formats)
+    print(report.read_text())
+    print(
+        f"{outcome.computed} runs computed ({outcome.runs - outcome.computed} were on disk) in "
+        f"{outcome.wall_time_s:.1f} s; wrote {outcome.table} and {report.parent}"
+    )
+    return 0
+
+
+def _report(args) -> int:
+    from .studies import write_report
+
+    try:
+        path = write_report(args.folder, args.out or args.folder / "report", formats=args.formats)
+    except FileNotFoundError as exc:
+        print(f"mascot: error: {exc}", file=sys.stderr)
+        return 2
+    print(path.read_text())
+    print(f"wrote {path.parent}")
+    return 0
 
 
 def write_template(name: str, *, force: bool = False) -> int:
@@ -374,6 +475,12 @@ def _dispatch(args, parser) -> int:
     )
     text = "\n".join(summary_markdown(r) for r in reports)
     text += "\n" + (args.out / "comparison" / "comparison.md").read_text()
+    if not args.skip_directions:
+        outcome = run_direction_study(args.out / "directions", formats=args.formats, progress=progress)
+        if outcome.interrupted:
+            print(f"interrupted by {outcome.interrupted}; run the same command to resume", file=sys.stderr)
+            return 128 + int(getattr(signal, outcome.interrupted))
+        text += "\n" + (args.out / "directions" / "report" / "study.md").read_text()
     (args.out / "summary.md").write_text(text)
     print(text)
     print(f"wrote {args.out}")

@@ -252,7 +252,7 @@ def _python_hook(r: _Reader, target, path: str, allow_python: bool):
 
 
 def _graph(r: _Reader, raw, n: int) -> tuple[dict, Graph]:
-    raw = r.table(raw, "graph", ("laplacian", "pinning", "edges", "leader", "builder", "seed"))
+    raw = r.table(raw, "graph", ("laplacian", "pinning", "edges", "leader", "builder", "seed", "extra_edges"))
     forms = [k for k in ("laplacian", "edges", "builder") if k in raw]
     if len(forms) != 1:
         r.fail("graph", "give exactly one of laplacian (with pinning), edges (with leader) or builder")
@@ -260,7 +260,7 @@ def _graph(r: _Reader, raw, n: int) -> tuple[dict, Graph]:
         if forms[0] == "laplacian":
             if "pinning" not in raw:
                 r.fail("graph.pinning", "missing required key (the diagonal of B)")
-            for extra in ("edges", "leader", "builder", "seed"):
+            for extra in ("edges", "leader", "builder", "seed", "extra_edges"):
                 if extra in raw:
                     r.fail(f"graph.{extra}", "not used with graph.laplacian")
             lap = raw["laplacian"]
@@ -270,7 +270,7 @@ def _graph(r: _Reader, raw, n: int) -> tuple[dict, Graph]:
             pin = r.number_list(raw["pinning"], "graph.pinning", length=n, nonnegative=True)
             return {"laplacian": rows, "pinning": pin}, Graph.from_laplacian(rows, pin)
         if forms[0] == "edges":
-            for extra in ("pinning", "builder", "seed"):
+            for extra in ("pinning", "builder", "seed", "extra_edges"):
                 if extra in raw:
                     r.fail(f"graph.{extra}", "not used with graph.edges")
             if not isinstance(raw["edges"], list):
@@ -294,8 +294,14 @@ def _graph(r: _Reader, raw, n: int) -> tuple[dict, Graph]:
         for extra in ("pinning", "leader"):
             if extra in raw:
                 r.fail(f"graph.{extra}", "not used with graph.builder")
-        builder = r.choice(raw["builder"], "graph.builder", ("chain", "star", "random_tree"))
+        builder = r.choice(raw["builder"], "graph.builder", ("chain", "star", "random_tree", "random_digraph"))
         seed = r.integer(raw.get("seed", 0), "graph.seed", minimum=0)
+        if "extra_edges" in raw and builder != "random_digraph":
+            r.fail("graph.extra_edges", "only used with builder = 'random_digraph'")
+        if builder == "random_digraph":
+            extra = r.integer(raw.get("extra_edges", n), "graph.extra_edges", minimum=0)
+            out = {"builder": builder, "seed": seed, "extra_edges": extra}
+            return out, Graph.random_digraph(n, extra_edges=extra, seed=seed)
         if builder == "random_tree":
             return {"builder": builder, "seed": seed}, Graph.random_tree(n, seed=seed)
         return {"builder": builder}, getattr(Graph, builder)(n)

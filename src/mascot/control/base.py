@@ -21,6 +21,10 @@ Kernel signature::
 - ``u``: write the commanded input of every agent here.
 - ``sig``: shape (len(signal_names), n) or (0, 0); when it has rows, write every signal.
 - ``counters``: float array; entries from 1 on are the controller's ``counter_names``.
+
+A controller may also set ``parallel_kernel``: the same computation with the agents shared among
+threads (``numba.prange``); ``simulate`` uses it for single runs of large networks
+(``SolverOptions.parallel_agents``), never inside ``simulate_batch``'s parallel loop over runs.
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ class Controller:
     """Base class of the controllers ``simulate`` accepts; see the module docstring."""
 
     kernel: ClassVar[Callable]
+    parallel_kernel: ClassVar[Callable | None] = None
     signal_names: ClassVar[tuple[str, ...]] = ()
     counter_names: ClassVar[tuple[str, ...]] = ()
     name: str = "controller"

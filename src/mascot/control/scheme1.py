@@ -3,19 +3,20 @@
 from __future__ import annotations
 
 import math
+import types
 from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
-from .._compiled import nussbaum_eval, solve_alpha_dot
+from .._compiled import fast_tanh, nussbaum_eval, solve_alpha_dot
 from .._validation import as_float_array, choice, finite_scalar, per_agent, positive
 from .base import Controller
 from .fuzzy import GaussianFuzzyBasis
 from .nussbaum import KappaSquaredCos, Nussbaum
 
-__all__ = ["Scheme1", "ALPHA_DOT_MODES", "scheme1_kernel"]
+__all__ = ["Scheme1", "ALPHA_DOT_MODES", "scheme1_kernel", "scheme1_kernel_parallel"]
 
 ALPHA_DOT_MODES = ("exact", "filtered")
 MODE_EXACT = 0
@@ -149,7 +150,7 @@ class Scheme1(Controller):
         return {2 * n + 2 * n * (self.basis.n_rules + 1): "alpha"}
 
     def pack(self, problem) -> tuple:
-        """(m, gains (8 x n), centres, 1/widths^2, theta, tau, mode, Nussbaum code, workspace)."""
+        """(m, gains (8 x n), centres, 1/widths^2, theta, tau, mode, Nussbaum code, workspace, ratios)."""
         n = problem.n
         gains = self.gains(n)
         m = self.basis.n_rules
@@ -162,8 +163,25 @@ class Scheme1(Controller):
             float(self.tau),
             np.int64(MODE_EXACT if self.alpha_dot == "exact" else MODE_FILTERED),
             np.int64(self.nussbaum.code),
-            np.zeros((WORK_ROWS, m)),
+            np.zeros((n, WORK_ROWS, m)),
+            self._geometric_ratios(problem),
         )
+
+    def _geometric_ratios(self, problem) -> np.ndarray:
+        """Per agent, (phi[l+1]/phi[l]) / (phi[l]/phi[l-1]) when it is the same for every l, else 0.
+
+        With equal widths w and centres spaced by d, log phi is quadratic in l with second
+        difference -K d^2 / w^2 for K fuzzy inputs (x_i, v_i, x_d and one x_j per neighbour).
+        """
+        c, w = self.basis.centres, self.basis.widths
+        n = problem.n
+        if c.size < 2 or np.any(w != w[0]):
+            return np.zeros(n)
+        spacing = np.diff(c)
+        if np.any(np.abs(spacing - spacing[0]) > 1e-13 * np.abs(spacing[0])):
+            return np.zeros(n)
+        inputs = 3.0 + np.diff(problem.graph.csr[0])
+        return np.exp(-inputs * spacing[0] ** 2 / w[0] ** 2)
 
     def describe(self) -> dict:
         """Name, alpha-dot mode and Nussbaum function."""
@@ -175,7 +193,7 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
     """Scheme 1 of SPEC section 4 for every agent (see ``control/base.py`` for the signature)."""
     n, indptr, indices, weights, pin, a1, a2, act_breaks, act_slopes, act_offsets, leader = plant
     x, v, xdot, gd, lead = env
-    m, gains, centres, inv_var, theta, tau, mode, nuss_code, work = q
+    m, gains, centres, inv_var, theta, tau, mode, nuss_code, work, geometric = q
     xd = lead[0]
     xd1 = lead[1]
     xd2 = lead[2]
@@ -185,12 +203,16 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
     w1 = yc[2 * n : 2 * n + n * m1]
     w2 = yc[2 * n + n * m1 : 2 * n + 2 * n * m1]
     off_af = 2 * n + 2 * n * m1
-    logit = work[0]
-    phi = work[1]
-    dlog = work[2]
-    vlog = work[3]
     write_sig = sig.shape[0] > 0
-    for i in range(n):
+    ambiguous_count = 0.0
+    failed_count = 0.0
+    # prange is range unless compiled with parallel=True (scheme1_kernel_parallel): each agent
+    # writes only its own entries and its own scratch rows, and the counts are reductions.
+    for i in prange(n):
+        logit = work[i, 0]
+        phi = work[i, 1]
+        dlog = work[i, 2]
+        vlog = work[i, 3]
         rho1 = gains[0, i]
         rho2 = gains[1, i]
         gamma1 = gains[2, i]
@@ -224,15 +246,36 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
             n_inputs += 1.0
         # phi = softmax of log-memberships (log space: stays finite far from every centre).
         top = -np.inf
+        arg = 0
         for l in range(m):
             c = centres[l]
             logit[l] = -0.5 * inv_var[l] * (s_sq - 2.0 * c * s_sum + n_inputs * c * c)
             if logit[l] > top:
                 top = logit[l]
-        total = 0.0
-        for l in range(m):
-            phi[l] = math.exp(logit[l] - top)
-            total += phi[l]
+                arg = l
+        if geometric[i] > 0.0:
+            # Equal widths, evenly spaced centres: logit is quadratic in l, so the ratio
+            # phi[l+1]/phi[l] changes by the factor geometric[i] from rule to rule. Walking out
+            # from the top rule needs two exp calls instead of m, and every factor is <= 1.
+            phi[arg] = 1.0
+            total = 1.0
+            if arg + 1 < m:
+                step = math.exp(logit[arg + 1] - top)
+                for l in range(arg + 1, m):
+                    phi[l] = phi[l - 1] * step
+                    step *= geometric[i]
+                    total += phi[l]
+            if arg > 0:
+                step = math.exp(logit[arg - 1] - top)
+                for l in range(arg - 1, -1, -1):
+                    phi[l] = phi[l + 1] * step
+                    step *= geometric[i]
+                    total += phi[l]
+        else:
+            total = 0.0
+            for l in range(m):
+                phi[l] = math.exp(logit[l] - top)
+                total += phi[l]
         mean_d = 0.0
         mean_v = 0.0
         for l in range(m):
@@ -245,7 +288,7 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
 
         # First layer: s1, alpha and the adaptive laws (23), (25), (26), (28).
         base1 = i * m1
-        th1 = math.tanh(eps1 * z1 / theta)
+        th1 = fast_tanh(eps1 * z1 / theta)
         last1 = eps1 * th1 - xd1
         s1 = w1[base1 + m] * last1 + rho1 * z1
         for l in range(m):
@@ -266,7 +309,7 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
         dyc[i] = k1dot
 
         # Second layer regressor (37) and the part of s2 (39) without alpha'.
-        th2 = math.tanh(eps2 * z2 / theta)
+        th2 = fast_tanh(eps2 * z2 / theta)
         last2 = eps2 * th2
         r = w2[base1 + m] * last2 + (0.5 + rho2) * z2
         for l in range(m):
@@ -287,9 +330,9 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
                 p_i + q_i * gd[i], q_i * a2[i], n2, r, act_breaks[i], act_slopes[i], act_offsets[i]
             )
             if ambiguous:
-                counters[1] += 1.0
+                ambiguous_count += 1.0
             if failed:
-                counters[2] += 1.0
+                failed_count += 1.0
         else:
             alpha_dot = (alpha - yc[off_af + i]) / tau
             dyc[off_af + i] = alpha_dot
@@ -319,6 +362,23 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
             sig[7, i] = n2
             sig[8, i] = math.sqrt(w1n)
             sig[9, i] = math.sqrt(w2n)
+    counters[1] += ambiguous_count
+    counters[2] += failed_count
 
+
+def _renamed(func, name: str):
+    """A copy of a Python function under another name (numba's disk cache keys on the name)."""
+    code = func.__code__.replace(co_name=name, co_qualname=name)
+    copy = types.FunctionType(code, func.__globals__, name, func.__defaults__, func.__closure__)
+    copy.__qualname__ = name
+    copy.__module__ = func.__module__
+    copy.__doc__ = "``scheme1_kernel`` with the agents shared among threads (single runs of large networks)."
+    return copy
+
+
+# The same source compiled with parallel=True; under its own name so that the two builds of one
+# function do not overwrite each other in numba's disk cache.
+scheme1_kernel_parallel = njit(cache=True, parallel=True)(_renamed(scheme1_kernel.py_func, "scheme1_kernel_parallel"))
 
 Scheme1.kernel = scheme1_kernel
+Scheme1.parallel_kernel = scheme1_kernel_parallel

@@ -142,6 +142,38 @@ class Graph:
         parents = [int(rng.integers(0, i)) for i in range(1, n)]
         return cls.from_edges(n, [(p, i + 1) for i, p in enumerate(parents)], leader=(0,))
 
+    @classmethod
+    def random_digraph(cls, n: int, extra_edges: int | None = None, seed: int | None = None) -> Graph:
+        """A random directed graph with a spanning tree rooted at the leader; seeded.
+
+        A random tree rooted at follower 0 (which hears the leader) guarantees Assumption 3;
+        ``extra_edges`` further distinct directed edges (default ``n``) are drawn among the
+        followers, so agents hear different numbers of neighbours and the graph has cycles.
+        """
+        if int(n) != n or n < 1:
+            raise ValueError(f"n: expected a positive integer, got {n!r}")
+        n = int(n)
+        extra = n if extra_edges is None else extra_edges
+        if int(extra) != extra or extra < 0:
+            raise ValueError(f"extra_edges: expected an integer >= 0, got {extra_edges!r}")
+        available = n * (n - 1) - (n - 1)
+        if extra > available:
+            raise ValueError(f"extra_edges: a graph of {n} followers has room for {available} more edges, not {extra}")
+        rng = np.random.default_rng(seed)
+        edges = {(int(rng.integers(0, i)), i) for i in range(1, n)}
+        tree = sorted(edges, key=lambda e: e[1])
+        added = []
+        while len(added) < extra:
+            # Batches of candidates keep this fast for large n; duplicates and self-loops are skipped.
+            for j, i in rng.integers(0, n, size=(max(16, 2 * (extra - len(added))), 2)):
+                edge = (int(j), int(i))
+                if j != i and edge not in edges:
+                    edges.add(edge)
+                    added.append(edge)
+                    if len(added) == extra:
+                        break
+        return cls.from_edges(n, tree + added, leader=(0,))
+
     # ------------------------------------------------------------- properties
     @property
     def n(self) -> int:

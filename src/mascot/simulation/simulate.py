@@ -40,6 +40,10 @@ class SolverOptions:
         Stop with status ``max_steps`` after this many accepted steps (0: no limit).
     max_abs_state : float
         Stop with status ``diverged`` when any state exceeds this in absolute value.
+    parallel_agents : int
+        A single run of at least this many agents shares the agents among numba's threads,
+        when the controller has a ``parallel_kernel`` (0: never). The states are the same
+        either way; ``simulate_batch`` always runs each run on one thread.
     """
 
     method: str = "RK45"
@@ -47,6 +51,7 @@ class SolverOptions:
     atol: float = 1e-9
     max_steps: int = 5_000_000
     max_abs_state: float = 1e10
+    parallel_agents: int = 128
 
     def __post_init__(self) -> None:
         choice("method", self.method, ("RK45", "DOP853"))
@@ -55,6 +60,8 @@ class SolverOptions:
         finite_scalar("max_abs_state", self.max_abs_state, positive_only=True)
         if int(self.max_steps) != self.max_steps or self.max_steps < 0:
             raise ValueError(f"max_steps: expected an integer >= 0, got {self.max_steps!r}")
+        if int(self.parallel_agents) != self.parallel_agents or self.parallel_agents < 0:
+            raise ValueError(f"parallel_agents: expected an integer >= 0, got {self.parallel_agents!r}")
 
 
 def _grid(t0: float, t1: float, saveat) -> np.ndarray:
@@ -131,7 +138,8 @@ def simulate(
     start = time.perf_counter()
     p = pack(problem, controller)
     y = initial_state(problem, controller)
-    kernels = plant_kernels(problem.agents, type(controller).kernel, problem.actuator.schedule(), len(p[1]))
+    kernel = _kernel_for(controller, problem.n, solver)
+    kernels = plant_kernels(problem.agents, kernel, problem.actuator.schedule(), len(p[1]))
     rhs = kernels.rhs
     tab = _solver.tableau(solver.method)
     counter_names = ("nfev", *controller.counter_names)
@@ -202,6 +210,14 @@ def simulate(
     if throw and not result.success:
         raise SimulationError(message, result)
     return result
+
+
+def _kernel_for(controller: Controller, n: int, solver: SolverOptions):
+    """The controller's parallel kernel for a large network on several threads, else its kernel."""
+    parallel = getattr(type(controller), "parallel_kernel", None)
+    if parallel is not None and 0 < solver.parallel_agents <= n and numba.get_num_threads() > 1:
+        return parallel
+    return type(controller).kernel
 
 
 def derived_signals(kernels, controller: Controller, n: int, grid, out, st, p) -> tuple:

@@ -1,0 +1,383 @@
+"""Running a sweep: chunks of runs in worker processes (or on a Dask cluster), a Parquet part per chunk.
+
+Output folder::
+
+    DIR/sweep.toml          the resolved sweep settings
+    DIR/base.toml           the resolved base scenario
+    DIR/manifest.json       fingerprint, number of runs and chunks (checked when resuming)
+    DIR/parts/part-NNNNN.parquet   one per chunk, written atomically as each chunk ends
+    DIR/runs.parquet        every run, in order, once all chunks are done
+    DIR/report/             study report (``mascot.studies.report``)
+
+A part file appears only once complete (written to a temporary name, then renamed), so a sweep
+stopped at any moment, by SIGINT, SIGTERM or a crash, keeps every finished chunk; running the same
+command again computes only the missing chunks. Each run is integrated on one core by the same
+compiled code whatever the worker, so the table does not depend on how it was executed.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import signal
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from .spec import Sweep, SweepError
+
+__all__ = ["run_sweep", "SweepOutcome", "run_chunk", "read_table"]
+
+PARTS = "parts"
+TABLE = "runs.parquet"
+METADATA_KEY = b"mascot_sweep"
+
+
+@dataclass(frozen=True)
+class SweepOutcome:
+    """What a call of ``run_sweep`` did.
+
+    Attributes
+    ----------
+    out : Path
+        The sweep's folder.
+    runs, runs_done : int
+        Runs in the sweep, and runs with results on disk.
+    computed : int
+        Runs computed by this call (the rest were on disk already).
+    interrupted : str or None
+        ``"SIGINT"`` or ``"SIGTERM"`` when a signal stopped the sweep.
+    wall_time_s : float
+        Time of this call (s).
+    table : Path or None
+        ``runs.parquet``, once every run is done.
+    """
+
+    out: Path
+    runs: int
+    runs_done: int
+    computed: int
+    interrupted: str | None
+    wall_time_s: float
+    table: Path | None
+
+    @property
+    def complete(self) -> bool:
+        """Every run is done."""
+        return self.runs_done == self.runs
+
+
+# ------------------------------------------------------------------------------ worker side
+_BASES: dict = {}
+
+
+def _worker_init() -> None:
+    # The parent decides when to stop; a Ctrl-C in the terminal must not kill workers mid-write.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def run_chunk(task: dict) -> tuple[int, list[dict]]:
+    """Run one chunk of a sweep on one core; returns (chunk index, table rows)."""
+    import numba
+
+    from ..scenario import loads_scenario
+    from ..simulation.batch import simulate_batch
+
+    numba.set_num_threads(1)
+    key = (task["base_toml"], task["allow_python"])
+    if key not in _BASES:
+        _BASES[key] = loads_scenario(task["base_toml"], source="base.toml", allow_python=task["allow_python"])
+    scenario = _BASES[key]
+    batch = simulate_batch(
+        scenario.problem,
+        scenario.controller,
+        task["variations"],
+        t0=scenario.t0,
+        t1=task["t1"],
+        saveat=task["saveat"],
+        solver=task["solver"],
+        chunk_size=len(task["variations"]),
+    )
+    rows = []
+    for cols, variation, row in zip(task["columns"], task["variations"], batch.rows, strict=True):
+        outcome = {k: v for k, v in row.items() if k != "run" and k not in variation}
+        rows.append({**cols, **outcome})
+    return task["index"], rows
+
+
+# ------------------------------------------------------------------------------ executors
+class _Interrupted(Exception):
+    def __init__(self, name: str):
+        super().__init__(name)
+        self.name = name
+
+
+class _ProcessExecutor:
+    """Chunks handed to worker processes one at a time (runs differ in cost by orders of magnitude)."""
+
+    def __init__(self, workers: int):
+        self.workers = workers
+        self.pool = None
+
+    def __enter__(self):
+        from concurrent.futures import ProcessPoolExecutor
+
+        context = multiprocessing.get_context("spawn")
+        self.pool = ProcessPoolExecutor(self.workers, mp_context=context, initializer=_worker_init)
+        return self
+
+    def map(self, tasks: list[dict]) -> Iterator[tuple[int, list]]:
+        from concurrent.futures import as_completed
+        from concurrent.futures.process import BrokenProcessPool
+
+        futures = [self.pool.submit(run_chunk, task) for task in tasks]
+        try:
+            for future in as_completed(futures):
+                yield future.result()
+        except BrokenProcessPool:
+            raise SweepError(
+                "a worker process died; when run_sweep is called from a script, the call must sit under "
+                "`if __name__ == '__main__':` (worker processes import the script)"
+            ) from None
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is None:
+            self.pool.shutdown(wait=True)
+            return False
+        # Stop now: drop queued chunks and end the running ones (their parts are not written).
+        processes = list(getattr(self.pool, "_processes", {}).values())
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        for process in processes or multiprocessing.active_children():
+            process.terminate()
+        for process in processes:
+            process.join()
+        return False
+
+
+class _DaskExecutor:
+    """Chunks submitted to a Dask distributed cluster (``"local"``: a LocalCluster on loopback)."""
+
+    def __init__(self, address: str, workers: int):
+        self.address = address
+        self.workers = workers
+        self.cluster = None
+        self.client = None
+        self.futures = []
+
+    def __enter__(self):
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise SweepError("--dask: needs the 'distributed' package (pip install 'mascot[dask]')") from None
+        if self.address == "local":
+            self.cluster = LocalCluster(
+                n_workers=self.workers,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+            )
+            self.client = Client(self.cluster)
+        else:
+            try:
+                self.client = Client(self.address, timeout=30)
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise SweepError(f"--dask: cannot reach a scheduler at {self.address!r}: {exc}") from None
+        return self
+
+    def map(self, tasks: list[dict]) -> Iterator[tuple[int, list]]:
+        from distributed import as_completed
+
+        self.futures = [self.client.submit(run_chunk, task, pure=False) for task in tasks]
+        for future in as_completed(self.futures):
+            yield future.result()
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is not None and self.futures:
+            self.client.cancel(self.futures)
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+        return False
+
+
+# ------------------------------------------------------------------------------ files
+def _part_path(out: Path, index: int) -> Path:
+    return out / PARTS / f"part-{index:05d}.parquet"
+
+
+def _write_parquet(rows: list[dict], path: Path, metadata: dict) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pylist(rows)
+    table = table.replace_schema_metadata({METADATA_KEY: json.dumps(metadata).encode()})
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    pq.write_table(table, tmp)
+    os.replace(tmp, path)
+
+
+def _part_done(path: Path, expected_rows: int) -> bool:
+    import pyarrow.parquet as pq
+
+    if not path.exists():
+        return False
+    try:
+        return pq.read_metadata(path).num_rows == expected_rows
+    except Exception:  # a damaged part is computed again
+        return False
+
+
+def read_table(path: str | Path):
+    """The table of a sweep (its folder or its ``runs.parquet``) as a DataFrame, with ``.attrs["sweep"]``."""
+    import pyarrow.parquet as pq
+
+    path = Path(path)
+    if path.is_dir():
+        path = path / TABLE
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no sweep table (run the sweep to the end first)")
+    table = pq.read_table(path)
+    frame = table.to_pandas()
+    meta = table.schema.metadata or {}
+    frame.attrs["sweep"] = json.loads(meta[METADATA_KEY]) if METADATA_KEY in meta else {}
+    return frame
+
+
+def _prepare(sweep: Sweep, out: Path) -> None:
+    manifest = {
+        "fingerprint": sweep.fingerprint,
+        "runs": sweep.runs,
+        "chunk_size": sweep.chunk_size,
+        "mascot_version": __version__,
+    }
+    path = out / "manifest.json"
+    if path.exists():
+        try:
+            old = json.loads(path.read_text())
+        except (OSError, ValueError):
+            old = {}
+        if old.get("fingerprint") != manifest["fingerprint"]:
+            raise SweepError(
+                f"{out}: holds another sweep (fingerprint {old.get('fingerprint')!r}, this one "
+                f"{manifest['fingerprint']!r}); choose another --out or remove the folder"
+            )
+        return
+    (out / PARTS).mkdir(parents=True, exist_ok=True)
+    (out / "sweep.toml").write_text(sweep.to_toml())
+    (out / "base.toml").write_text(sweep.scenario.to_toml())
+    path.write_text(json.dumps(manifest, indent=2) + "\n")
+
+
+def _combine(out: Path, chunks: int, metadata: dict) -> Path:
+    import pandas as pd
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    frames = [pq.read_table(_part_path(out, k)).to_pandas() for k in range(chunks)]
+    frame = pd.concat(frames, ignore_index=True)
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    table = table.replace_schema_metadata({METADATA_KEY: json.dumps(metadata).encode()})
+    path = out / TABLE
+    tmp = path.with_name(f".{TABLE}.{os.getpid()}.tmp")
+    pq.write_table(table, tmp)
+    os.replace(tmp, path)
+    return path
+
+
+# ------------------------------------------------------------------------------ entry point
+def run_sweep(
+    sweep: Sweep,
+    out: str | Path,
+    *,
+    workers: int | None = None,
+    dask: str | None = None,
+    progress: bool = True,
+) -> SweepOutcome:
+    """Run (or resume) a sweep into ``out``; see the module docstring for the files.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        From ``load_sweep`` / ``loads_sweep``.
+    out : path
+        The sweep's folder; a folder holding part of the same sweep is resumed.
+    workers : int, optional
+        Worker processes (default: one per core), or Dask workers with ``dask="local"``.
+    dask : str, optional
+        Address of a Dask distributed scheduler, or ``"local"`` to start a LocalCluster.
+    progress : bool
+        Show a progress bar of runs.
+
+    Returns
+    -------
+    SweepOutcome
+        With ``interrupted`` set when SIGINT or SIGTERM stopped it (finished chunks are kept).
+    """
+    start = time.perf_counter()
+    out = Path(out)
+    workers = (os.cpu_count() or 1) if workers is None else int(workers)
+    if workers < 1:
+        raise SweepError(f"workers: expected a positive integer, got {workers}")
+    _prepare(sweep, out)
+    metadata = sweep.metadata()
+    size = sweep.chunk_size
+    chunks = -(-sweep.runs // size)
+    todo, done_runs = [], 0
+    for k in range(chunks):
+        lo, hi = k * size, min(sweep.runs, (k + 1) * size)
+        if _part_done(_part_path(out, k), hi - lo):
+            done_runs += hi - lo
+            continue
+        todo.append(
+            {
+                "index": k,
+                "base_toml": sweep.scenario.to_toml(),
+                "allow_python": sweep.allow_python,
+                "t1": sweep.t1,
+                "saveat": sweep.settings.get("saveat", sweep.scenario.saveat),
+                "solver": sweep.solver,
+                "variations": sweep.variations[lo:hi],
+                "columns": sweep.columns[lo:hi],
+            }
+        )
+    computed = 0
+    interrupted = None
+    if todo:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=sweep.runs, initial=done_runs, unit="run", desc=sweep.name, disable=not progress)
+        executor = _DaskExecutor(dask, workers) if dask else _ProcessExecutor(min(workers, len(todo)))
+
+        def stop(signum, frame):
+            raise _Interrupted(signal.Signals(signum).name)
+
+        previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            with executor:
+                for index, rows in executor.map(todo):
+                    _write_parquet(rows, _part_path(out, index), metadata)
+                    computed += len(rows)
+                    done_runs += len(rows)
+                    bar.update(len(rows))
+        except _Interrupted as exc:
+            interrupted = exc.name
+        except KeyboardInterrupt:
+            interrupted = "SIGINT"
+        finally:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
+            bar.close()
+    table = _combine(out, chunks, metadata) if done_runs == sweep.runs else None
+    return SweepOutcome(out, sweep.runs, done_runs, computed, interrupted, time.perf_counter() - start, table)
+
+
+def status_counts(frame) -> dict:
+    """{status: count} of a sweep table."""
+    values, counts = np.unique(frame["status"].to_numpy(dtype=str), return_counts=True)
+    return {str(v): int(c) for v, c in zip(values, counts, strict=True)}

@@ -1,0 +1,391 @@
+"""Sweep specifications: one base scenario and what varies over the runs of a study.
+
+A sweep file (TOML) names a base (a built-in scenario or a scenario file) and any of: every
+sign pattern of the control directions (``directions``), a grid of settings (every combination),
+and seeded random draws from stated distributions. The runs are their product, in a fixed order
+(patterns, then grid points, then draws), so the same file always gives the same runs::
+
+    name = "directions-case1"
+    base = "case1"                 # case1, case2, or a scenario file (relative to this file)
+    directions = "all"             # every sign of (a_i1, a_i2): 2^(2n) patterns; "a1", "a2", "none"
+    chunk_size = 8                 # runs per task and per part file of the table
+    # t1 = 30.0                    # horizon (s); default the scenario's
+    # max_steps = 200000           # step cap of each run (a stiff run stops with max_steps)
+
+    [grid]                         # every combination; a value is a number or one per agent
+    "controller.rho1" = [10.0, 50.0]
+
+    [random]
+    draws = 20
+    seed = 1
+    [random.vary]                  # uniform, normal, loguniform [a, b]; choice [values]
+    "agents.x0" = { uniform = [0.0, 0.5], per_agent = true }
+    "fault.omega" = { uniform = [1.0, 2.0] }
+
+Keys of ``grid`` and ``random.vary`` are ``agents.<x0|v0|a1|a2>``, ``fault.<parameter>`` or
+``controller.<numeric field>``. Every error is one line, ``FILE: key.path: reason``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import tomli_w
+
+from .. import __version__
+from ..scenario import BUILTIN, Scenario, ScenarioError, _kind, _Reader, builtin_scenario, load_scenario
+from ..simulation.batch import apply_variation
+
+__all__ = ["Sweep", "SweepError", "load_sweep", "loads_sweep", "builtin_sweep", "BUILTIN_SWEEPS"]
+
+TOP_KEYS = ("name", "base", "directions", "chunk_size", "t1", "saveat", "max_steps", "grid", "random")
+DIRECTIONS = ("none", "all", "a1", "a2")
+DISTRIBUTIONS = ("uniform", "normal", "loguniform", "choice")
+AGENT_FIELDS = ("x0", "v0", "a1", "a2")
+BUILTIN_SWEEPS = ("directions-case1",)
+# A sweep larger than this is almost certainly a typo (2^(2n) with a large n).
+MAX_RUNS = 1_000_000
+
+
+class SweepError(ScenarioError):
+    """A sweep file that cannot be used; the message is ``FILE: key.path: reason``."""
+
+
+class _SweepReader(_Reader):
+    def fail(self, path: str, reason: str):
+        raise SweepError(f"{self.source}: {path}: {reason}")
+
+
+@dataclass(frozen=True, eq=False)
+class Sweep:
+    """A resolved sweep: the base scenario and every run's variation, in order.
+
+    Attributes
+    ----------
+    name : str
+        The sweep's name.
+    scenario : Scenario
+        The base run.
+    variations : list of dict
+        Per run, the settings that differ from the base (``simulate_batch`` keys).
+    columns : list of dict
+        Per run, the table columns that say what was varied (pattern, grid and drawn values).
+    settings : dict
+        Every setting of the sweep file, defaults filled in.
+    grid_keys, random_keys : tuple of str
+        The keys varied on the grid and by the draws.
+    """
+
+    name: str
+    scenario: Scenario
+    variations: list
+    columns: list
+    settings: dict
+    grid_keys: tuple
+    random_keys: tuple
+    allow_python: bool = False
+
+    @property
+    def runs(self) -> int:
+        """Number of runs."""
+        return len(self.variations)
+
+    @property
+    def chunk_size(self) -> int:
+        """Runs per task and per part file."""
+        return self.settings["chunk_size"]
+
+    @property
+    def t1(self) -> float:
+        """Horizon (s) of every run."""
+        return self.settings.get("t1", self.scenario.t1)
+
+    @property
+    def solver(self):
+        """The base scenario's solver options with the sweep's step cap."""
+        return dataclasses.replace(self.scenario.solver, max_steps=self.settings["max_steps"])
+
+    def to_toml(self) -> str:
+        """The resolved sweep settings as TOML (the base by name; ``scenario.to_toml()`` resolves it)."""
+        return tomli_w.dumps(self.settings)
+
+    @property
+    def fingerprint(self) -> str:
+        """Hash of everything that decides the table: settings, base scenario, mascot version."""
+        digest = hashlib.sha256()
+        digest.update(json.dumps(self.settings, sort_keys=True).encode())
+        digest.update(self.scenario.to_toml().encode())
+        digest.update(__version__.encode())
+        return digest.hexdigest()[:16]
+
+    def metadata(self) -> dict:
+        """What reports need to know about the table: agents, the varied keys, directions."""
+        return {
+            "name": self.name,
+            "n_agents": self.scenario.problem.n,
+            "directions": self.settings["directions"],
+            "grid_keys": list(self.grid_keys),
+            "random_keys": list(self.random_keys),
+            "t1": self.t1,
+            "runs": self.runs,
+            "fingerprint": self.fingerprint,
+        }
+
+
+def _numeric_fields(obj) -> tuple[str, ...]:
+    """The dataclass fields of ``obj`` that hold numbers (scalars or arrays)."""
+    out = []
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if isinstance(value, bool) or isinstance(value, str):
+            continue
+        if isinstance(value, int | float | np.ndarray) and np.asarray(value).dtype.kind in "fi":
+            out.append(f.name)
+    return tuple(out)
+
+
+def _check_key(r: _Reader, key: str, path: str, scenario: Scenario) -> None:
+    section, _, field = key.partition(".")
+    allowed = {
+        "agents": AGENT_FIELDS,
+        "fault": _numeric_fields(scenario.problem.actuator),
+        "controller": _numeric_fields(scenario.controller),
+    }
+    if section not in allowed or not field:
+        r.fail(path, "expected agents.<field>, fault.<field> or controller.<field>")
+    if field not in allowed[section]:
+        fields = ", ".join(allowed[section]) or "none"
+        r.fail(path, f"{section} has no numeric setting {field!r}; it has: {fields}")
+
+
+def _value(r: _Reader, value, path: str, n: int):
+    """A number, or a list of n numbers (one per agent)."""
+    if isinstance(value, list):
+        return r.number_list(value, path, length=n)
+    return r.number(value, path)
+
+
+def _grid(r: _Reader, raw, scenario: Scenario) -> dict[str, list]:
+    raw = r.table(raw, "grid", tuple(raw) if isinstance(raw, dict) else ())
+    n = scenario.problem.n
+    grid = {}
+    for key, values in raw.items():
+        path = f'grid."{key}"'
+        _check_key(r, key, path, scenario)
+        if not isinstance(values, list) or not values:
+            r.fail(path, f"expected a non-empty list of values, got {_kind(values)}")
+        grid[key] = [_value(r, v, f"{path}[{i}]", n) for i, v in enumerate(values)]
+    return grid
+
+
+def _distribution(r: _Reader, raw, path: str) -> dict:
+    if not isinstance(raw, dict):
+        r.fail(path, f"expected a table such as {{ uniform = [0.0, 1.0] }}, got {_kind(raw)}")
+    kinds = [k for k in raw if k in DISTRIBUTIONS]
+    r.table(raw, path, (*DISTRIBUTIONS, "per_agent"))
+    if len(kinds) != 1:
+        r.fail(path, f"give exactly one distribution: {', '.join(DISTRIBUTIONS)}")
+    kind = kinds[0]
+    per_agent = raw.get("per_agent", False)
+    if not isinstance(per_agent, bool):
+        r.fail(f"{path}.per_agent", f"expected true or false, got {_kind(per_agent)}")
+    if kind == "choice":
+        values = r.number_list(raw[kind], f"{path}.choice")
+        if not values:
+            r.fail(f"{path}.choice", "expected at least one value")
+        return {kind: values, "per_agent": per_agent}
+    a, b = r.number_list(raw[kind], f"{path}.{kind}", length=2)
+    if kind in ("uniform", "loguniform") and not a < b:
+        r.fail(f"{path}.{kind}", f"expected [low, high] with low < high, got [{a:g}, {b:g}]")
+    if kind == "loguniform" and a <= 0:
+        r.fail(f"{path}.{kind}", f"loguniform needs low > 0, got {a:g}")
+    if kind == "normal" and b <= 0:
+        r.fail(f"{path}.{kind}", f"expected [mean, standard deviation > 0], got [{a:g}, {b:g}]")
+    return {kind: [a, b], "per_agent": per_agent}
+
+
+def _random(r: _Reader, raw, scenario: Scenario) -> tuple[dict, dict]:
+    raw = r.table(raw, "random", ("draws", "seed", "vary"), required=("draws", "vary"))
+    draws = r.integer(raw["draws"], "random.draws", minimum=1)
+    seed = r.integer(raw.get("seed", 0), "random.seed", minimum=0)
+    vary = raw["vary"]
+    if not isinstance(vary, dict) or not vary:
+        r.fail("random.vary", "expected a table of key = { distribution = [...] }")
+    dists = {}
+    for key, dist in vary.items():
+        path = f'random.vary."{key}"'
+        _check_key(r, key, path, scenario)
+        dists[key] = _distribution(r, dist, path)
+    return {"draws": draws, "seed": seed, "vary": dists}, dists
+
+
+def _draw(rng: np.random.Generator, dist: dict, count: int, n: int) -> np.ndarray:
+    size = (count, n if dist["per_agent"] else 1)
+    if "uniform" in dist:
+        return rng.uniform(*dist["uniform"], size=size)
+    if "normal" in dist:
+        return rng.normal(*dist["normal"], size=size)
+    if "loguniform" in dist:
+        low, high = np.log(dist["loguniform"])
+        return np.exp(rng.uniform(low, high, size=size))
+    return rng.choice(np.asarray(dist["choice"]), size=size)
+
+
+def sign_patterns(n: int, directions: str) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(signs of a_i1, signs of a_i2) of every pattern, all positive first."""
+    if directions == "none":
+        return [(np.ones(n), np.ones(n))]
+    layers = {"all": 2 * n, "a1": n, "a2": n}[directions]
+    out = []
+    for bits in itertools.product([1.0, -1.0], repeat=layers):
+        signs = np.array(bits)
+        if directions == "all":
+            out.append((signs[:n], signs[n:]))
+        elif directions == "a1":
+            out.append((signs, np.ones(n)))
+        else:
+            out.append((np.ones(n), signs))
+    return out
+
+
+def pattern_label(s1: np.ndarray, s2: np.ndarray) -> str:
+    """``"+-++/++-+"``: the signs of a_i1 then of a_i2."""
+    sym = {1.0: "+", -1.0: "-"}
+    return "".join(sym[float(s)] for s in s1) + "/" + "".join(sym[float(s)] for s in s2)
+
+
+def _columns_of(key: str, value) -> dict:
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        return {key: float(arr)}
+    return {f"{key}[{i}]": float(v) for i, v in enumerate(arr)}
+
+
+def _base(r: _Reader, raw, source: str, allow_python: bool) -> tuple[str, Scenario]:
+    if not isinstance(raw, str) or not raw:
+        r.fail("base", f"expected a built-in scenario ({', '.join(BUILTIN)}) or a scenario file, got {_kind(raw)}")
+    if raw in BUILTIN:
+        return raw, builtin_scenario(raw)
+    path = Path(raw)
+    if not path.is_absolute() and source not in ("<string>",) and not source.startswith("<"):
+        path = Path(source).parent / path
+    if not path.exists():
+        r.fail("base", f"no built-in scenario or file named {raw!r} (looked for {path})")
+    return raw, load_scenario(path, allow_python=allow_python)
+
+
+def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = False) -> Sweep:
+    """Read a sweep from TOML text; ``source`` names it in errors and anchors a relative base."""
+    r = _SweepReader(source)
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SweepError(f"{source}: invalid TOML: {exc}") from None
+    raw = r.table(raw, "", TOP_KEYS, required=("base",))
+    base_name, scenario = _base(r, raw["base"], source, allow_python)
+    n = scenario.problem.n
+    name = raw.get("name", Path(source).stem if not source.startswith("<") else "sweep")
+    if not isinstance(name, str) or not name:
+        r.fail("name", f"expected a non-empty string, got {_kind(name)}")
+    directions = r.choice(raw.get("directions", "none"), "directions", DIRECTIONS)
+    settings = {
+        "name": name,
+        "base": base_name,
+        "directions": directions,
+        "chunk_size": r.integer(raw.get("chunk_size", 8), "chunk_size", minimum=1),
+        "max_steps": r.integer(raw.get("max_steps", 200_000), "max_steps", minimum=1),
+    }
+    if "t1" in raw:
+        settings["t1"] = r.number(raw["t1"], "t1", positive=True)
+        if settings["t1"] <= scenario.t0:
+            r.fail("t1", f"must be after the scenario's t0 = {scenario.t0:g}")
+    if "saveat" in raw:
+        settings["saveat"] = r.number(raw["saveat"], "saveat", positive=True)
+    grid = _grid(r, raw.get("grid", {}), scenario)
+    settings["grid"] = grid
+    random, dists = ({"draws": 1, "seed": 0, "vary": {}}, {})
+    if "random" in raw:
+        random, dists = _random(r, raw["random"], scenario)
+    settings["random"] = random
+    if directions != "none":
+        for key in (*grid, *dists):
+            if key in ("agents.a1", "agents.a2"):
+                where = "grid" if key in grid else "random.vary"
+                r.fail(f'{where}."{key}"', f"the signs of {key} are set by directions = {directions!r}")
+    patterns = sign_patterns(n, directions)
+    grid_points = list(itertools.product(*grid.values())) if grid else [()]
+    draws = random["draws"]
+    total = len(patterns) * len(grid_points) * draws
+    if total > MAX_RUNS:
+        r.fail("", f"{total:,} runs is more than {MAX_RUNS:,}; narrow the sweep")
+    rng = np.random.default_rng(random["seed"])
+    drawn = {key: _draw(rng, dist, draws, n) for key, dist in dists.items()}
+    base_a1, base_a2 = np.abs(scenario.problem.agents.a1), np.abs(scenario.problem.agents.a2)
+    variations, columns = [], []
+    for p, (s1, s2) in enumerate(patterns):
+        for g, point in enumerate(grid_points):
+            for d in range(draws):
+                variation, cols = {}, {"run": len(variations)}
+                if directions != "none":
+                    variation["agents.a1"] = (base_a1 * s1).tolist()
+                    variation["agents.a2"] = (base_a2 * s2).tolist()
+                    negative = int((s1 < 0).sum() + (s2 < 0).sum())
+                    cols.update(pattern=pattern_label(s1, s2), pattern_index=p, n_negative=negative)
+                if grid:
+                    cols["grid_point"] = g
+                for key, value in zip(grid, point, strict=True):
+                    variation[key] = value
+                    cols.update(_columns_of(key, value))
+                if dists:
+                    cols["draw"] = d
+                for key, values in drawn.items():
+                    row = values[d]
+                    value = float(row[0]) if row.size == 1 else row.tolist()
+                    variation[key] = value
+                    cols.update(_columns_of(key, value))
+                variations.append(variation)
+                columns.append(cols)
+    _check_runs(r, scenario, variations, columns)
+    return Sweep(name, scenario, variations, columns, settings, tuple(grid), tuple(dists), allow_python)
+
+
+def _check_runs(r: _Reader, scenario: Scenario, variations: list, columns: list) -> None:
+    """Every run must build (a drawn omega < 0, a wrong shape...) before anything is computed."""
+    checked = set()
+    for variation, cols in zip(variations, columns, strict=True):
+        key = json.dumps(variation, sort_keys=True)
+        if key in checked:
+            continue
+        checked.add(key)
+        try:
+            apply_variation(scenario.problem, scenario.controller, variation)
+        except (ValueError, TypeError) as exc:
+            r.fail(f"run {cols['run']}", f"{exc} (with {variation})")
+
+
+def load_sweep(path: str | Path, *, allow_python: bool = False) -> Sweep:
+    """Read a sweep file (see the module docstring); errors name the file and the key."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise SweepError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise SweepError(f"{path}: not a text file") from None
+    return loads_sweep(text, source=str(path), allow_python=allow_python)
+
+
+def builtin_sweep(name: str) -> Sweep:
+    """A shipped sweep: ``directions-case1`` (the 256 sign patterns of Case 1)."""
+    if name not in BUILTIN_SWEEPS:
+        raise ValueError(f"name: unknown built-in sweep {name!r}; choose one of {', '.join(BUILTIN_SWEEPS)}")
+    text = resources.files("mascot.scenarios").joinpath(f"{name}.toml").read_text()
+    return loads_sweep(text, source=f"{name}.toml")
