@@ -1,52 +1,68 @@
-"""Benchmark: the 256 sign patterns of Case 1's (a_i1, a_i2) as one batch, 2 threads against 1.
+"""Benchmark: the 256 sign patterns of Case 1's (a_i1, a_i2), on all cores against one.
 
-Run by hand: ``python bench/batch.py [--max-steps N]``. Prints a table and, as its last line,
-``speedup: <1-thread time / all-threads time>``. Each run is capped at ``--max-steps`` steps
-(runs that stiffen stop there with status max_steps).
+Run by hand: ``python bench/batch.py [--threads]``. Runs the built-in direction study
+(``mascot sweep directions-case1``: 30 s each, RK45 rtol 1e-6, max_steps 200,000) in worker
+processes, first with one per core and then with one, each into a fresh folder, and prints a
+table and, as its last line, ``speedup: <1-worker time / all-workers time>``. ``--threads`` also
+times ``simulate_batch`` (numba threads in one process) both ways.
 """
 
 from __future__ import annotations
 
 import argparse
 import collections
-import itertools
+import os
+import tempfile
 import time
 
 import numba
 import numpy as np
 
 import mascot
+from mascot.studies import builtin_sweep, read_table, run_sweep
+
+
+def sweep_time(workers: int) -> tuple[float, object]:
+    with tempfile.TemporaryDirectory() as folder:
+        start = time.perf_counter()
+        outcome = run_sweep(builtin_sweep("directions-case1"), folder, workers=workers, progress=False)
+        seconds = time.perf_counter() - start
+        assert outcome.complete
+        return seconds, read_table(folder)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--max-steps", type=int, default=200_000)
+    parser.add_argument("--threads", action="store_true", help="also time simulate_batch on numba threads")
     args = parser.parse_args()
+    cores = os.cpu_count() or 1
+    # Fill the compile caches first, so that neither timing pays for compilation.
     problem, controller = mascot.case1(), mascot.paper_controller()
-    signs = list(itertools.product([1.0, -1.0], repeat=8))
-    variations = [{"agents.a1": 1.5 * np.array(s[:4]), "agents.a2": 2.0 * np.array(s[4:])} for s in signs]
-    solver = mascot.SolverOptions(max_steps=args.max_steps)
-    start = time.perf_counter()
-    mascot.simulate_batch(problem, controller, variations[:2], t1=30.0, solver=solver)
-    compile_time = time.perf_counter() - start
-    threads = numba.config.NUMBA_NUM_THREADS
-    times = {}
-    for count in (threads, 1):
-        numba.set_num_threads(count)
-        start = time.perf_counter()
-        batch = mascot.simulate_batch(problem, controller, variations, t1=30.0, solver=solver)
-        times[count] = time.perf_counter() - start
-    statuses = collections.Counter(row["status"] for row in batch.rows)
-    steps = sum(row["steps"] for row in batch.rows)
-    print(f"Case 1, 256 sign patterns, 30 s each, RK45 rtol 1e-6, max_steps {args.max_steps}")
+    mascot.simulate_batch(problem, controller, [{}], t1=0.1)
+    rows = []
+    all_cores, table = sweep_time(cores)
+    one_core, table_1 = sweep_time(1)
+    same = table.equals(table_1)
+    rows.append((f"mascot sweep, {cores} worker processes", all_cores))
+    rows.append(("mascot sweep, 1 worker process", one_core))
+    if args.threads:
+        sweep = builtin_sweep("directions-case1")
+        for count in (numba.config.NUMBA_NUM_THREADS, 1):
+            numba.set_num_threads(count)
+            start = time.perf_counter()
+            mascot.simulate_batch(problem, controller, sweep.variations, t1=30.0, solver=sweep.solver)
+            rows.append((f"simulate_batch, {count} numba thread(s)", time.perf_counter() - start))
+    statuses = collections.Counter(table["status"])
+    steps = int(np.sum(table["steps"]))
+    print("Case 1, 256 sign patterns of (a_i1, a_i2), 30 s each, RK45 rtol 1e-6, max_steps 200,000")
     print()
-    print("| threads | wall time (s) |")
+    print("| execution | wall time (s) |")
     print("|---|---|")
-    for count, seconds in times.items():
-        print(f"| {count} | {seconds:.2f} |")
+    for label, seconds in rows:
+        print(f"| {label} | {seconds:.1f} |")
     print()
-    print(f"first call (compile + 2 runs): {compile_time:.1f} s; total steps {steps:,}; statuses {dict(statuses)}")
-    print(f"speedup: {times[1] / times[threads]:.2f}")
+    print(f"total steps {steps:,}; statuses {dict(statuses)}; tables identical: {same}")
+    print(f"speedup: {one_core / all_cores:.2f}")
 
 
 if __name__ == "__main__":

@@ -1,8 +1,11 @@
 """Benchmark: wall time of one run against the number of followers on a random tree.
 
-Run by hand: ``python bench/scaling.py [--sizes 64,128,256,512,1024] [--t1 30]``. Case 1's
-dynamics and Scheme 1 (exact alpha-dot) on ``Graph.random_tree(n, seed=0)``; prints a table and
-the fitted exponent of wall time against n, and the peak memory of the process.
+Run by hand: ``python bench/scaling.py [--sizes 64,128,256,512,1024] [--t1 30] [--serial N]``.
+Case 1's dynamics and Scheme 1 (exact alpha-dot) on ``Graph.random_tree(n, seed=0)``, agents shared
+among numba's threads from 128 followers on (``SolverOptions.parallel_agents``); prints a table
+with the time per agent and right-hand-side evaluation, the fitted exponent of wall time against n,
+and the peak memory of the process. ``--serial N`` also runs N followers on one thread (the
+baseline of the parallel kernel, in the same process).
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ import resource
 import time
 from dataclasses import replace
 
+import numba
 import numpy as np
 
 import mascot
@@ -38,23 +42,31 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", default="64,128,256,512,1024")
     parser.add_argument("--t1", type=float, default=30.0)
+    parser.add_argument("--serial", type=int, default=0, help="also run this many followers on one thread")
     args = parser.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")]
     controller = mascot.paper_controller()
+    serial = mascot.SolverOptions(parallel_agents=0)
     mascot.simulate(problem_of(8), controller, t1=0.1)  # compile
+    mascot.simulate(problem_of(200), controller, t1=0.001)  # compile the parallel kernel
     rows = []
-    print(f"Case 1 dynamics on random trees, {args.t1:g} s, RK45 rtol 1e-6, exact alpha-dot")
+    print(f"Case 1 dynamics on random trees, {args.t1:g} s, RK45 rtol 1e-6, exact alpha-dot, ", end="")
+    print(f"{numba.get_num_threads()} threads")
     print()
-    print("| followers | status | steps | wall time (s) | max abs dx after 10 s |")
-    print("|---|---|---|---|---|")
-    for n in sizes:
+    print("| followers | kernel | status | steps | wall time (s) | us per agent and evaluation | max abs dx after 10 s |")
+    print("|---|---|---|---|---|---|---|")
+    runs = [(n, None) for n in sizes] + ([(args.serial, serial)] if args.serial else [])
+    for n, options in runs:
         start = time.perf_counter()
-        r = mascot.simulate(problem_of(n), controller, t1=args.t1, saveat=0.1)
+        r = mascot.simulate(problem_of(n), controller, t1=args.t1, saveat=0.1, solver=options)
         wall = time.perf_counter() - start
         late = r.t >= min(10.0, args.t1)
         err = float(np.abs(r.dx[late]).max()) if late.any() else float("nan")
-        rows.append((n, wall))
-        print(f"| {n} | {r.status} | {r.stats['steps']} | {wall:.2f} | {err:.3g} |", flush=True)
+        per = r.stats["solve_time_s"] / r.stats["nfev"] / n * 1e6
+        kind = "serial" if options is not None or n < 128 else "parallel"
+        if options is None:
+            rows.append((n, wall))
+        print(f"| {n} | {kind} | {r.status} | {r.stats['steps']} | {wall:.2f} | {per:.3f} | {err:.3g} |", flush=True)
     if len(rows) > 1:
         ns, walls = np.array(rows).T
         slope = np.polyfit(np.log(ns), np.log(walls), 1)[0]

@@ -21,12 +21,29 @@ def test_readme_python_example_runs():
         exec(compile(block, "README.md", "exec"), {})
 
 
+def test_readme_sweep_example_expands_to_the_stated_runs():
+    from mascot.studies import loads_sweep
+
+    text = (ROOT / "README.md").read_text()
+    (block,) = [b for b in re.findall(r"```toml\n(.*?)```", text, flags=re.S) if "[random.vary]" in b]
+    sweep = loads_sweep(block, source="my-sweep.toml")
+    assert sweep.runs == 16 * 3 * 2 * 10
+    assert sweep.grid_keys == ("controller.rho1", "controller.gamma1")
+    # One short run of the expanded sweep goes through the batch simulator as written.
+    import mascot
+
+    batch = mascot.simulate_batch(
+        sweep.scenario.problem, sweep.scenario.controller, sweep.variations[-2:], t1=0.5, solver=sweep.solver
+    )
+    assert [row["status"] for row in batch.rows] == ["success", "success"]
+
+
 def test_readme_scenario_example_loads_and_runs():
     import mascot
     from mascot.scenario import loads_scenario
 
     text = (ROOT / "README.md").read_text()
-    (block,) = re.findall(r"```toml\n(.*?)```", text, flags=re.S)
+    block = next(b for b in re.findall(r"```toml\n(.*?)```", text, flags=re.S) if "[agents]" in b)
     sc = loads_scenario(block, source="three-ships.toml")
     assert sc.problem.n == 3 and sc.problem.actuator.time_varying
     r = mascot.simulate(sc.problem, sc.controller, t1=2.0, solver=sc.solver)

@@ -28,8 +28,7 @@ def _save(fig, out_dir: Path, stem: str, formats) -> list[Path]:
 
 def _heat(ax, matrix, rows, cols, *, cmap, vmin, vmax, label, row_title, col_title):
     masked = np.ma.masked_invalid(matrix)
-    colormap = plt.get_cmap(cmap).copy()
-    colormap.set_bad("0.75")
+    colormap = plt.get_cmap(cmap).with_extremes(bad="0.75")
     image = ax.imshow(masked, cmap=colormap, vmin=vmin, vmax=vmax, aspect="auto", interpolation="nearest")
     ax.set_xticks(range(len(cols)), cols, rotation=90, fontfamily="monospace", fontsize=7)
     ax.set_yticks(range(len(rows)), rows, fontfamily="monospace", fontsize=7)

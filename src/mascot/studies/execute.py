@@ -36,6 +36,8 @@ __all__ = ["run_sweep", "SweepOutcome", "run_chunk", "read_table"]
 PARTS = "parts"
 TABLE = "runs.parquet"
 METADATA_KEY = b"mascot_sweep"
+# Seconds to wait for a Dask scheduler given by address.
+DASK_CONNECT_TIMEOUT_S = 30
 
 
 @dataclass(frozen=True)
@@ -185,7 +187,7 @@ class _DaskExecutor:
             self.client = Client(self.cluster)
         else:
             try:
-                self.client = Client(self.address, timeout=30)
+                self.client = Client(self.address, timeout=DASK_CONNECT_TIMEOUT_S)
             except (OSError, TimeoutError, ValueError) as exc:
                 raise SweepError(f"--dask: cannot reach a scheduler at {self.address!r}: {exc}") from None
         return self

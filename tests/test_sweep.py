@@ -1,0 +1,274 @@
+"""Sweeps: specification, execution in worker processes and on Dask, resume after a signal, reports."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from mascot.cli import main
+from mascot.studies import SweepError, builtin_sweep, loads_sweep, read_table, run_sweep, write_report
+from mascot.studies.execute import TABLE
+
+SMALL = """
+name = "small"
+base = "case1"
+directions = "a2"
+chunk_size = 3
+t1 = 1.0
+[grid]
+"controller.rho1" = [50.0]
+"""
+
+# Long enough (16 chunks of mixed-sign runs) that a signal lands while chunks are still running.
+INTERRUPTED = """
+name = "interrupted"
+base = "case1"
+directions = "a2"
+chunk_size = 2
+t1 = 6.0
+[grid]
+"controller.rho1" = [50.0, 30.0]
+"""
+
+
+def _write(tmp_path: Path, text: str, name: str = "sweep.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+# ------------------------------------------------------------------------------ specification
+def test_directions_all_gives_every_sign_pattern_of_the_paper_agents():
+    sweep = builtin_sweep("directions-case1")
+    assert sweep.runs == 256
+    patterns = {c["pattern"] for c in sweep.columns}
+    assert len(patterns) == 256 and sweep.columns[0]["pattern"] == "++++/++++"
+    first = sweep.variations[0]
+    np.testing.assert_array_equal(first["agents.a1"], [1.5] * 4)
+    last = sweep.variations[-1]
+    np.testing.assert_array_equal(last["agents.a2"], [-2.0] * 4)
+    assert sweep.columns[-1]["n_negative"] == 8
+
+
+def test_grid_times_draws_and_the_seed_decides_the_draws():
+    text = """
+base = "case1"
+[grid]
+"controller.rho1" = [10.0, 50.0]
+"controller.gamma1" = [1.0, 5.0, 10.0]
+[random]
+draws = 4
+seed = 7
+[random.vary]
+"agents.x0" = { uniform = [0.0, 0.5], per_agent = true }
+"fault.omega" = { loguniform = [1.0, 2.0] }
+"""
+    a, b = loads_sweep(text), loads_sweep(text)
+    assert a.runs == 2 * 3 * 4
+    assert a.columns == b.columns and a.fingerprint == b.fingerprint
+    other = loads_sweep(text.replace("seed = 7", "seed = 8"))
+    assert other.columns != a.columns and other.fingerprint != a.fingerprint
+    omegas = [c["fault.omega"] for c in a.columns]
+    assert all(1.0 <= w <= 2.0 for w in omegas)
+    assert {"agents.x0[0]", "agents.x0[3]", "controller.rho1", "controller.gamma1", "draw"} <= set(a.columns[0])
+    # The same draws repeat at every grid point (common random numbers across the grid).
+    assert a.columns[0]["fault.omega"] == a.columns[4]["fault.omega"]
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ('base = "case3"', "base: no built-in scenario or file named 'case3'"),
+        ('base = "case1"\nchunk = 3', "chunk: unknown key; did you mean 'chunk_size'?"),
+        ('base = "case1"\ndirections = "some"', "directions: unknown option 'some'"),
+        ('base = "case1"\n[grid]\n"plant.rho1" = [1.0]', "expected agents.<field>, fault.<field> or controller.<field>"),
+        ('base = "case1"\n[grid]\n"controller.basis" = [1.0]', "controller has no numeric setting 'basis'"),
+        ('base = "case1"\n[grid]\n"controller.rho1" = []', "expected a non-empty list of values"),
+        ('base = "case1"\n[grid]\n"agents.x0" = [[1.0, 2.0]]', 'grid."agents.x0"[0]: expected 4 numbers, got 2'),
+        ('base = "case1"\ndirections = "all"\n[grid]\n"agents.a2" = [1.0]', "the signs of agents.a2 are set by"),
+        (
+            'base = "case1"\n[random]\ndraws = 2\n[random.vary]\n"fault.omega" = { uniform = [2.0, 1.0] }',
+            "expected [low, high] with low < high",
+        ),
+        (
+            'base = "case1"\n[random]\ndraws = 2\n[random.vary]\n"fault.omega" = { gamma = [2.0, 1.0] }',
+            "unknown key",
+        ),
+        (
+            'base = "case1"\n[random]\ndraws = 50\nseed = 1\n[random.vary]\n"fault.omega" = { normal = [0.1, 1.0] }',
+            "omega",
+        ),
+        ('base = "case1"\n[grid]\n"controller.rho1" = [-1.0]', "run 0: rho1"),
+        ('base = "case1"\nt1 = "long"', "t1: expected a number"),
+        ("base = [", "invalid TOML"),
+    ],
+)
+def test_bad_sweep_files_get_one_line_naming_the_key(text, message):
+    with pytest.raises(SweepError) as info:
+        loads_sweep(text, source="s.toml")
+    text = str(info.value)
+    assert text.startswith("s.toml: ") and message in text and "\n" not in text
+
+
+def test_a_relative_base_is_read_next_to_the_sweep_file(tmp_path):
+    scenario = tmp_path / "mine.toml"
+    from mascot.scenario import builtin_scenario
+
+    scenario.write_text(builtin_scenario("case1").to_toml().replace('name = "case1"', 'name = "mine"'))
+    spec = _write(tmp_path, 'base = "mine.toml"\ndirections = "a1"\n')
+    from mascot.studies import load_sweep
+
+    sweep = load_sweep(spec)
+    assert sweep.scenario.name == "mine" and sweep.runs == 16
+
+
+# ------------------------------------------------------------------------------ execution
+@pytest.fixture(scope="module")
+def small_reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("small") / "ref"
+    outcome = run_sweep(loads_sweep(SMALL), out, workers=2, progress=False)
+    assert outcome.complete and outcome.computed == 16
+    return read_table(out)
+
+
+def test_table_has_one_row_per_run_in_order_with_every_metric(small_reference):
+    frame = small_reference
+    assert list(frame["run"]) == list(range(16))
+    assert frame["pattern"].iloc[0] == "++++/++++" and frame["n_negative"].max() == 4
+    for column in ("status", "t_final", "steps", "iae", "peak_abs_u", "controller.rho1"):
+        assert column in frame
+    assert set(frame["status"]) <= {"success", "step_too_small", "max_steps", "diverged"}
+    assert frame.attrs["sweep"]["n_agents"] == 4 and frame.attrs["sweep"]["runs"] == 16
+
+
+def test_resume_computes_only_missing_chunks_and_gives_the_same_table(tmp_path, small_reference):
+    out = tmp_path / "sweep"
+    sweep = loads_sweep(SMALL)
+    first = run_sweep(sweep, out, workers=2, progress=False)
+    assert first.computed == 16
+    again = run_sweep(sweep, out, workers=2, progress=False)
+    assert again.computed == 0 and again.complete
+    (out / "parts" / "part-00002.parquet").unlink()
+    (out / TABLE).unlink()
+    third = run_sweep(sweep, out, workers=1, progress=False)
+    assert third.computed == 3
+    pd.testing.assert_frame_equal(read_table(out), small_reference)
+
+
+def test_a_folder_of_another_sweep_is_refused(tmp_path):
+    out = tmp_path / "sweep"
+    run_sweep(loads_sweep(SMALL), out, workers=1, progress=False)
+    with pytest.raises(SweepError, match="holds another sweep"):
+        run_sweep(loads_sweep(SMALL.replace("t1 = 1.0", "t1 = 0.5")), out, workers=1, progress=False)
+
+
+def test_dask_local_cluster_gives_the_same_table(tmp_path, small_reference):
+    pytest.importorskip("distributed")
+    out = tmp_path / "dask"
+    outcome = run_sweep(loads_sweep(SMALL), out, workers=2, dask="local", progress=False)
+    assert outcome.complete and outcome.computed == 16
+    pd.testing.assert_frame_equal(read_table(out), small_reference)
+
+
+def test_dask_with_an_unreachable_scheduler_says_so(tmp_path, monkeypatch):
+    pytest.importorskip("distributed")
+    monkeypatch.setattr("mascot.studies.execute.DASK_CONNECT_TIMEOUT_S", 2)
+    with pytest.raises(SweepError, match="--dask: cannot reach a scheduler"):
+        run_sweep(loads_sweep(SMALL), tmp_path / "x", dask="tcp://127.0.0.1:9", progress=False)
+
+
+@pytest.fixture(scope="module")
+def interrupted_reference(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("interrupted")
+    spec = _write(folder, INTERRUPTED)
+    code = main(["sweep", str(spec), "--out", str(folder / "ref"), "--no-progress", "--workers", "2"])
+    assert code == 0
+    return spec, read_table(folder / "ref")
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_a_sweep_stopped_by_a_signal_resumes_to_the_uninterrupted_table(tmp_path, interrupted_reference, signum):
+    spec, reference = interrupted_reference
+    out = tmp_path / "sweep"
+    command = [sys.executable, "-m", "mascot.cli", "sweep", str(spec), "--out", str(out), "--no-progress"]
+    command += ["--workers", "2"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    parts = out / "parts"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (parts.exists() and any(parts.glob("part-*.parquet"))):
+        time.sleep(0.05)
+    process.send_signal(signum)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 128 + signum, err
+    assert f"interrupted by {signal.Signals(signum).name}" in err
+    done = sorted(parts.glob("part-*.parquet"))
+    assert 0 < len(done) < 16, "the signal should land mid-way"
+    assert not (out / TABLE).exists()
+    assert not list(parts.glob(".*tmp")), "no half-written part may remain"
+    resumed = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"({len(done) * 2} were on disk)" in resumed.stdout
+    pd.testing.assert_frame_equal(read_table(out), reference)
+
+
+# ------------------------------------------------------------------------------ reports, CLI
+def test_report_of_a_direction_study_has_the_heat_map_and_the_summary(tmp_path, small_reference):
+    study = write_report(small_reference, tmp_path / "report")
+    text = study.read_text()
+    assert "## By number of negative control directions" in text
+    assert "Status:" in text and "sign_patterns.png" in text
+    assert (tmp_path / "report" / "sign_patterns.png").stat().st_size > 10_000
+    assert (tmp_path / "report" / "metric_distributions.png").exists()
+
+
+def test_report_of_a_two_dimensional_grid_has_a_parameter_map(tmp_path):
+    text = """
+base = "case1"
+chunk_size = 4
+t1 = 1.0
+[grid]
+"controller.rho1" = [20.0, 50.0]
+"controller.gamma1" = [5.0, 10.0]
+"""
+    out = tmp_path / "grid"
+    run_sweep(loads_sweep(text), out, workers=2, progress=False)
+    study = write_report(out, out / "report")
+    assert (out / "report" / "parameter_map.png").exists()
+    assert "| controller.rho1, controller.gamma1 |" in study.read_text()
+
+
+def test_cli_sweep_and_report(tmp_path, capsys):
+    spec = _write(tmp_path, SMALL)
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "s"), "--no-progress", "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "sweep small: 16 runs in chunks of 3" in out and "16 runs computed (0 were on disk)" in out
+    assert main(["report", str(tmp_path / "s"), "--out", str(tmp_path / "r")]) == 0
+    assert (tmp_path / "r" / "study.md").exists()
+    assert main(["report", str(tmp_path / "missing")]) == 2
+    assert "no sweep table" in capsys.readouterr().err
+    bad = _write(tmp_path, 'base = "case1"\ngrid = 3\n', "bad.toml")
+    assert main(["sweep", str(bad), "--out", str(tmp_path / "b")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"mascot: error: {bad}: grid: expected a table") and err.count("\n") == 1
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "w"), "--workers", "0"]) == 2
+
+
+def test_workers_must_import_the_calling_script_safely(tmp_path):
+    # Worker processes import the caller's script: a script without a main guard gets a clear error.
+    script = tmp_path / "unguarded.py"
+    script.write_text(
+        "from mascot.studies import loads_sweep, run_sweep\n"
+        f"run_sweep(loads_sweep({SMALL!r}), {str(tmp_path / 'o')!r}, workers=1, progress=False)\n"
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120, env=env)
+    assert done.returncode != 0
+    assert "if __name__ == '__main__'" in done.stderr
