@@ -53,7 +53,9 @@ def main() -> None:
     print(f"Case 1 dynamics on random trees, {args.t1:g} s, RK45 rtol 1e-6, exact alpha-dot, ", end="")
     print(f"{numba.get_num_threads()} threads")
     print()
-    print("| followers | kernel | status | steps | wall time (s) | us per agent and evaluation | max abs dx after 10 s |")
+    print(
+        "| followers | kernel | status | steps | wall time (s) | us per agent and evaluation | max abs dx after 10 s |"
+    )  # noqa: E501
     print("|---|---|---|---|---|---|---|")
     runs = [(n, None) for n in sizes] + ([(args.serial, serial)] if args.serial else [])
     for n, options in runs:
