@@ -470,13 +470,14 @@ def _weights(r: _Reader, value, path: str):
 
 
 def _solver(r: _Reader, raw) -> tuple[dict, SolverOptions]:
-    raw = r.table(raw, "solver", ("method", "rtol", "atol", "max_steps", "max_abs_state"))
+    raw = r.table(raw, "solver", ("method", "rtol", "atol", "max_steps", "max_abs_state", "parallel_agents"))
     out = {
         "method": r.choice(raw.get("method", "RK45"), "solver.method", ("RK45", "DOP853")),
         "rtol": r.number(raw.get("rtol", 1e-6), "solver.rtol", positive=True),
         "atol": r.number(raw.get("atol", 1e-9), "solver.atol", positive=True),
         "max_steps": r.integer(raw.get("max_steps", 5_000_000), "solver.max_steps", minimum=0),
         "max_abs_state": r.number(raw.get("max_abs_state", 1e10), "solver.max_abs_state", positive=True),
+        "parallel_agents": r.integer(raw.get("parallel_agents", 128), "solver.parallel_agents", minimum=0),
     }
     return out, SolverOptions(**out)
 

@@ -275,7 +275,7 @@ def _base(r: _Reader, raw, source: str, allow_python: bool) -> tuple[str, Scenar
     if raw in BUILTIN:
         return raw, builtin_scenario(raw)
     path = Path(raw)
-    if not path.is_absolute() and source not in ("<string>",) and not source.startswith("<"):
+    if not path.is_absolute() and not source.startswith("<"):
         path = Path(source).parent / path
     if not path.exists():
         r.fail("base", f"no built-in scenario or file named {raw!r} (looked for {path})")
