@@ -535,21 +535,29 @@ def loads_scenario(text: str, *, source: str = "<string>", allow_python: bool = 
     return Scenario(name, problem, controller, solver, sim["t0"], sim["t1"], sim["saveat"], settings)
 
 
-def load_scenario(path: str | Path, *, allow_python: bool = False) -> Scenario:
-    """Read a scenario file (see the module docstring); errors name the file and the key."""
+def read_text(path: str | Path, error: type[ScenarioError] = ScenarioError) -> str:
+    """The text of a file, or ``error`` with one line naming the file and the reason."""
     path = Path(path)
     try:
-        text = path.read_text()
+        return path.read_text()
     except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read: {exc.strerror or exc}") from None
+        raise error(f"{path}: cannot read: {exc.strerror or exc}") from None
     except UnicodeDecodeError:
-        raise ScenarioError(f"{path}: not a text file") from None
-    return loads_scenario(text, source=str(path), allow_python=allow_python)
+        raise error(f"{path}: not a text file") from None
+
+
+def shipped_text(name: str, choices: tuple[str, ...], what: str) -> str:
+    """The text of a file shipped in ``mascot/scenarios`` (a built-in scenario or sweep)."""
+    if name not in choices:
+        raise ValueError(f"name: unknown built-in {what} {name!r}; choose one of {', '.join(choices)}")
+    return resources.files("mascot.scenarios").joinpath(f"{name}.toml").read_text()
+
+
+def load_scenario(path: str | Path, *, allow_python: bool = False) -> Scenario:
+    """Read a scenario file (see the module docstring); errors name the file and the key."""
+    return loads_scenario(read_text(path), source=str(path), allow_python=allow_python)
 
 
 def builtin_scenario(name: str) -> Scenario:
     """The shipped scenario files ``case1`` and ``case2`` (the paper's cases)."""
-    if name not in BUILTIN:
-        raise ValueError(f"name: unknown built-in scenario {name!r}; choose one of {', '.join(BUILTIN)}")
-    text = resources.files("mascot.scenarios").joinpath(f"{name}.toml").read_text()
-    return loads_scenario(text, source=f"{name}.toml")
+    return loads_scenario(shipped_text(name, BUILTIN, "scenario"), source=f"{name}.toml")

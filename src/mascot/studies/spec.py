@@ -34,14 +34,23 @@ import itertools
 import json
 import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import tomli_w
 
 from .. import __version__
-from ..scenario import BUILTIN, Scenario, ScenarioError, _kind, _Reader, builtin_scenario, load_scenario
+from ..scenario import (
+    BUILTIN,
+    Scenario,
+    ScenarioError,
+    _kind,
+    _Reader,
+    builtin_scenario,
+    load_scenario,
+    read_text,
+    shipped_text,
+)
 from ..simulation.batch import apply_variation
 
 __all__ = ["Sweep", "SweepError", "load_sweep", "loads_sweep", "builtin_sweep", "BUILTIN_SWEEPS"]
@@ -373,19 +382,9 @@ def _check_runs(r: _Reader, scenario: Scenario, variations: list, columns: list)
 
 def load_sweep(path: str | Path, *, allow_python: bool = False) -> Sweep:
     """Read a sweep file (see the module docstring); errors name the file and the key."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise SweepError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise SweepError(f"{path}: not a text file") from None
-    return loads_sweep(text, source=str(path), allow_python=allow_python)
+    return loads_sweep(read_text(path, SweepError), source=str(path), allow_python=allow_python)
 
 
 def builtin_sweep(name: str) -> Sweep:
     """A shipped sweep: ``directions-case1`` (the 256 sign patterns of Case 1)."""
-    if name not in BUILTIN_SWEEPS:
-        raise ValueError(f"name: unknown built-in sweep {name!r}; choose one of {', '.join(BUILTIN_SWEEPS)}")
-    text = resources.files("mascot.scenarios").joinpath(f"{name}.toml").read_text()
-    return loads_sweep(text, source=f"{name}.toml")
+    return loads_sweep(shipped_text(name, BUILTIN_SWEEPS, "sweep"), source=f"{name}.toml")
