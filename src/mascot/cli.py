@@ -1,4 +1,4 @@
-"""The ``mascot`` command line: reproduce the paper, run a case or scenario file, compare schemes."""
+"""The ``mascot`` command line: reproduce the paper, run a case or scenario file, compare schemes, sweep."""
 
 from __future__ import annotations
 
@@ -358,7 +358,7 @@ def run_direction_study(out: Path, *, formats: tuple[str, ...] = ("png",), progr
 
 def run_study(args) -> int:
     """``mascot sweep``: run or resume a sweep, then write its report."""
-    from .studies import BUILTIN_SWEEPS, builtin_sweep, load_sweep, run_sweep, write_report
+    from .studies import builtin_sweep, load_sweep, run_sweep, write_report
 
     if args.workers is not None and args.workers < 1:
         print("mascot: error: --workers: expected a positive integer", file=sys.stderr)
