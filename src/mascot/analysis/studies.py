@@ -51,16 +51,20 @@ def group_summary(frame: pd.DataFrame, by: str | list[str], band: float = TRACK_
     return out
 
 
-def pattern_grid(frame: pd.DataFrame, n_agents: int, value: str = "tracking_rate", band: float = TRACK_BAND):
-    """(rows, columns, matrix): a value per (signs of a_i1, signs of a_i2), from the ``pattern`` column."""
+def pattern_grid(frame: pd.DataFrame, values: tuple[str, ...] = ("tracking_rate",), band: float = TRACK_BAND):
+    """(rows, columns, {value: matrix}): per (signs of a_i1, signs of a_i2), from the ``pattern`` column.
+
+    ``values`` are columns of ``group_summary`` (e.g. ``tracking_rate``, ``median_error``).
+    """
     summary = group_summary(frame, "pattern", band)
     first = sorted({p.split("/")[0] for p in summary.index}, key=_sign_order)
     second = sorted({p.split("/")[1] for p in summary.index}, key=_sign_order)
-    matrix = np.full((len(first), len(second)), np.nan)
+    matrices = {value: np.full((len(first), len(second)), np.nan) for value in values}
     for pattern, row in summary.iterrows():
         a, b = pattern.split("/")
-        matrix[first.index(a), second.index(b)] = row[value]
-    return first, second, matrix
+        for value, matrix in matrices.items():
+            matrix[first.index(a), second.index(b)] = row[value]
+    return first, second, matrices
 
 
 def _sign_order(signs: str) -> tuple:

@@ -37,11 +37,11 @@ def _heat(ax, matrix, rows, cols, *, cmap, vmin, vmax, label, row_title, col_tit
     plt.colorbar(image, ax=ax, label=label, shrink=0.85)
 
 
-def sign_pattern_heatmap(frame: pd.DataFrame, n_agents: int, out_dir, *, formats=("png",), band=TRACK_BAND):
+def sign_pattern_heatmap(frame: pd.DataFrame, out_dir, *, formats=("png",), band=TRACK_BAND):
     """Tracking rate and median error for every (signs of a_i1) x (signs of a_i2) pattern."""
     out_dir = Path(out_dir)
-    rows, cols, rate = pattern_grid(frame, n_agents, "tracking_rate", band)
-    _, _, error = pattern_grid(frame, n_agents, "median_error", band)
+    rows, cols, grids = pattern_grid(frame, ("tracking_rate", "median_error"), band)
+    rate, error = grids["tracking_rate"], grids["median_error"]
     with np.errstate(divide="ignore", invalid="ignore"):
         log_error = np.log10(error)
     size = max(4.0, 0.32 * len(cols) + 2.5)
@@ -120,7 +120,7 @@ def study_figures(frame: pd.DataFrame, meta: dict, out_dir, *, formats=("png",),
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     if "pattern" in frame and frame["pattern"].nunique() > 1 and frame["pattern"].nunique() <= 4096:
-        paths += sign_pattern_heatmap(frame, meta.get("n_agents", 0), out_dir, formats=formats, band=band)
+        paths += sign_pattern_heatmap(frame, out_dir, formats=formats, band=band)
     if (frame["status"] == "success").any():
         by = "n_negative" if "n_negative" in frame and frame["n_negative"].nunique() > 1 else None
         paths += metric_distributions(frame, out_dir, by=by, formats=formats)

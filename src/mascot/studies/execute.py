@@ -26,8 +26,6 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from .. import __version__
 from .spec import Sweep, SweepError
 
@@ -331,6 +329,7 @@ def run_sweep(
     size = sweep.chunk_size
     chunks = -(-sweep.runs // size)
     todo, done_runs = [], 0
+    base_toml = sweep.scenario.to_toml()
     for k in range(chunks):
         lo, hi = k * size, min(sweep.runs, (k + 1) * size)
         if _part_done(_part_path(out, k), hi - lo):
@@ -339,7 +338,7 @@ def run_sweep(
         todo.append(
             {
                 "index": k,
-                "base_toml": sweep.scenario.to_toml(),
+                "base_toml": base_toml,
                 "allow_python": sweep.allow_python,
                 "t1": sweep.t1,
                 "saveat": sweep.settings.get("saveat", sweep.scenario.saveat),
@@ -377,9 +376,3 @@ def run_sweep(
             bar.close()
     table = _combine(out, chunks, metadata) if done_runs == sweep.runs else None
     return SweepOutcome(out, sweep.runs, done_runs, computed, interrupted, time.perf_counter() - start, table)
-
-
-def status_counts(frame) -> dict:
-    """{status: count} of a sweep table."""
-    values, counts = np.unique(frame["status"].to_numpy(dtype=str), return_counts=True)
-    return {str(v): int(c) for v, c in zip(values, counts, strict=True)}
