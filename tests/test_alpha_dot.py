@@ -21,7 +21,7 @@ num = st.floats(-50, 50, allow_nan=False)
 )
 def test_solve_alpha_dot_finds_a_root_and_it_is_unique_when_monotone(c0, k, beta, r, omega, br, bl):
     pieces = DeadZone(omega, br, bl).pieces()
-    y, ambiguous, failed = solve_alpha_dot(c0, k, beta, r, *pieces)
+    y, ambiguous, failed, _ = solve_alpha_dot(c0, k, beta, r, *pieces)
 
     def residual(yy):
         return yy - c0 - k * actuator_eval(beta * (r - yy), *pieces)
@@ -40,7 +40,7 @@ def test_solve_alpha_dot_finds_a_root_and_it_is_unique_when_monotone(c0, k, beta
 
 def test_ambiguous_solve_is_counted_and_takes_the_nearest_root():
     pieces = DeadZone(1.0, 0.3, 0.1).pieces()
-    y, ambiguous, failed = solve_alpha_dot(0.0, -2.0, 1.0, 0.0, *pieces)
+    y, ambiguous, failed, _ = solve_alpha_dot(0.0, -2.0, 1.0, 0.0, *pieces)
     assert ambiguous and not failed
     assert y == 0.0  # the dead-band root y = c0 is the nearest to c0
 

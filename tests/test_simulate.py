@@ -103,13 +103,14 @@ def test_kappa_cos_sqrt_nussbaum_tracks_case1():
     assert np.all(max_error_after(r, t_start=10.0) < 0.02)
 
 
-def test_a_singular_run_stops_with_status_and_keeps_its_trajectory():
-    """With N = k^2 sin k on Case 1 the step size collapses at t = 0.376 s: say so, keep the rest."""
+def test_an_escaping_run_stops_with_status_and_keeps_its_trajectory():
+    """With N = k^2 sin k on Case 1 follower 4 escapes at t = 0.376 s: say so, keep the rest."""
     from dataclasses import replace
 
     controller = replace(mascot.paper_controller(), nussbaum=mascot.nussbaum("kappa2sin"))
     r = mascot.simulate(mascot.case1(), controller, t1=30.0)
-    assert r.status == "step_too_small" and "step size" in r.message
+    assert r.status == "escaped" and "follower 4 escaped in finite time" in r.message
+    assert r.stats["failing_agent"] == 4
     assert 0.3 < r.stats["t_final"] < 0.45
     assert r.t[-1] <= r.stats["t_final"] and r.t.size == int(r.t[-1] / 0.01 + 1.5)
     assert np.all(np.isfinite(r.x))

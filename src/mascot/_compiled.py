@@ -90,12 +90,15 @@ def actuator_eval(u, breaks, slopes, offsets):
 def solve_alpha_dot(c0, k, beta, r, breaks, slopes, offsets):
     """Solve y = c0 + k A(beta (r - y)) for y = alpha' exactly, A piecewise linear.
 
-    Returns (y, ambiguous, failed): ``ambiguous`` when some piece has 1 + k s beta <= 0 (the
-    root need not be unique; the root nearest to c0 is taken), ``failed`` when no piece holds a
-    root (degenerate case; c0 + k A(beta (r - c0)) is returned).
+    Returns (y, ambiguous, failed, denominator): ``ambiguous`` when some piece has
+    1 + k s beta <= 0 (the root need not be unique; the root nearest to c0 is taken), ``failed``
+    when no piece holds a root (degenerate case; c0 + k A(beta (r - c0)) is returned), and
+    ``denominator`` 1 + k s beta of the piece holding the returned root (y grows like its
+    inverse: near zero the equation is singular; exactly 1 on a flat piece).
     """
     n_pieces = slopes.size
     best = 0.0
+    best_denom = 1.0
     found = False
     ambiguous = False
     for p in range(n_pieces):
@@ -113,7 +116,8 @@ def solve_alpha_dot(c0, k, beta, r, breaks, slopes, offsets):
         if lo - tol <= u <= hi + tol:
             if not found or abs(y - c0) < abs(best - c0):
                 best = y
+                best_denom = denom
             found = True
     if not found:
-        return c0 + k * actuator_eval(beta * (r - c0), breaks, slopes, offsets), ambiguous, True
-    return best, ambiguous, False
+        return c0 + k * actuator_eval(beta * (r - c0), breaks, slopes, offsets), ambiguous, True, 0.0
+    return best, ambiguous, False, best_denom

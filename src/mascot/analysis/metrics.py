@@ -2,6 +2,11 @@
 
 Every function accepts either a ``SimulationResult`` or raw arrays ``(t, dx)`` with
 ``dx`` of shape (T,) or (T, n); per-agent values come back as arrays of shape (n,).
+
+Of a result, extrema (peaks, max |dx| after a time, the settling time) are taken over every
+accepted solver step (``result.extrema``) and integrals (IAE, ISE, ITAE, control energy) are
+trapezoidal sums over the accepted steps, so neither depends on the output grid; of raw arrays,
+both are taken over the samples given.
 """
 
 from __future__ import annotations
@@ -20,7 +25,37 @@ __all__ = [
     "peak_abs",
     "control_energy",
     "tracking_metrics",
+    "METRIC_DESCRIPTIONS",
+    "describe_metric",
 ]
+
+# What each metric of ``tracking_metrics`` is; table headers and reports quote these.
+METRIC_DESCRIPTIONS = {
+    "iae": "integral of |x_i - x_d| dt over every accepted solver step",
+    "ise": "integral of (x_i - x_d)^2 dt over every accepted solver step",
+    "itae": "integral of t |x_i - x_d| dt over every accepted solver step",
+    "max_abs_dx_after": "max |x_i - x_d| for t >= {t} s, over every accepted solver step",
+    "rms_dx_last_third": "RMS of x_i - x_d over the last third of the output grid",
+    "settling_time_band": "time after which |x_i - x_d| <= {band} to the end, over every accepted step "
+    "(resolved to the output grid)",
+    "peak_abs_u": "max |u_i| over every accepted solver step",
+    "peak_abs_u_on_grid": "max |u_i| over the output grid only (depends on saveat)",
+    "peak_abs_uF": "max |uF_i| (actuator output) over every accepted solver step",
+    "control_energy": "integral of u_i^2 dt over every accepted solver step",
+    "peak_abs_kappa1": "max |kappa_i1| over every accepted solver step",
+    "peak_abs_kappa2": "max |kappa_i2| over every accepted solver step",
+    "peak_abs_zeta1": "max |zeta_i1| over every accepted solver step",
+    "peak_abs_zeta2": "max |zeta_i2| over every accepted solver step",
+}
+
+
+def describe_metric(name: str) -> str:
+    """What a metric column means, in words (the name itself when unknown)."""
+    if name.startswith("max_abs_dx_after_"):
+        return METRIC_DESCRIPTIONS["max_abs_dx_after"].format(t=name.removeprefix("max_abs_dx_after_").rstrip("s"))
+    if name.startswith("settling_time_band_"):
+        return METRIC_DESCRIPTIONS["settling_time_band"].format(band=name.removeprefix("settling_time_band_"))
+    return METRIC_DESCRIPTIONS.get(name, name)
 
 
 def _signal(result_or_t, values=None, name: str = "dx") -> tuple[np.ndarray, np.ndarray]:
@@ -53,6 +88,9 @@ def iae(result_or_t, dx=None) -> np.ndarray:
     dx : array_like, shape (T,) or (T, n), optional
         The tracking error (only with a time grid).
     """
+    integral = _solver_integral(result_or_t, "iae")
+    if integral is not None:
+        return integral
     t, e = _signal(result_or_t, dx)
     return _integral(t, np.abs(e))
 
@@ -67,6 +105,9 @@ def ise(result_or_t, dx=None) -> np.ndarray:
     dx : array_like, shape (T,) or (T, n), optional
         The tracking error (only with a time grid).
     """
+    integral = _solver_integral(result_or_t, "ise")
+    if integral is not None:
+        return integral
     t, e = _signal(result_or_t, dx)
     return _integral(t, e * e)
 
@@ -81,12 +122,18 @@ def itae(result_or_t, dx=None) -> np.ndarray:
     dx : array_like, shape (T,) or (T, n), optional
         The tracking error (only with a time grid).
     """
+    integral = _solver_integral(result_or_t, "itae")
+    if integral is not None:
+        return integral
     t, e = _signal(result_or_t, dx)
     return _integral(t, t[:, None] * np.abs(e))
 
 
 def max_error_after(result_or_t, dx=None, *, t_start: float = 10.0) -> np.ndarray:
     """max |dx| over t >= t_start (NaN when the result stops before t_start).
+
+    Of a result, over every accepted solver step in the window (exact when t_start is an
+    output time).
 
     Parameters
     ----------
@@ -98,6 +145,9 @@ def max_error_after(result_or_t, dx=None, *, t_start: float = 10.0) -> np.ndarra
         Start of the window (s).
     """
     t, e = _signal(result_or_t, dx)
+    extrema = _extrema(result_or_t, "dx")
+    if extrema is not None:
+        return extrema.window_max("dx", t, e, t_start)
     mask = t >= t_start
     if not mask.any():
         return np.full(e.shape[1], np.nan)
@@ -122,6 +172,9 @@ def rms_last_third(result_or_t, dx=None) -> np.ndarray:
 def settling_time(result_or_t, dx=None, *, band: float = 0.05) -> np.ndarray:
     """First time after which |dx| <= band for the rest of the saved horizon (NaN if never).
 
+    Of a result, |dx| is checked at every accepted solver step, and the time is the output time
+    that ends the last interval where it leaves the band.
+
     Parameters
     ----------
     result_or_t : SimulationResult or array_like, shape (T,)
@@ -132,9 +185,13 @@ def settling_time(result_or_t, dx=None, *, band: float = 0.05) -> np.ndarray:
         Half-width of the band.
     """
     t, e = _signal(result_or_t, dx)
+    extrema = _extrema(result_or_t, "dx")
+    magnitude = np.abs(e) if extrema is None else extrema.envelope["dx"]
     out = np.full(e.shape[1], np.nan)
     for i in range(e.shape[1]):
-        outside = np.flatnonzero(np.abs(e[:, i]) > band)
+        if extrema is not None and extrema.tail["dx"][i] > band:
+            continue  # outside the band after the last output time
+        outside = np.flatnonzero(magnitude[:, i] > band)
         if outside.size == 0:
             out[i] = t[0]
         elif outside[-1] < t.size - 1:
@@ -142,8 +199,12 @@ def settling_time(result_or_t, dx=None, *, band: float = 0.05) -> np.ndarray:
     return out
 
 
-def peak_abs(result_or_t, values=None, *, name: str = "u") -> np.ndarray:
-    """max |signal| over the saved horizon.
+def peak_abs(result_or_t, values=None, *, name: str = "u", on_grid: bool = False) -> np.ndarray:
+    """max |signal| over the solve.
+
+    Of a result, over every accepted solver step and output time when the solver kept the
+    signal's extrema (``dx, u, uF`` and the controller's ``extrema_signals``), else over the
+    output grid; of raw arrays, over the samples.
 
     Parameters
     ----------
@@ -153,9 +214,28 @@ def peak_abs(result_or_t, values=None, *, name: str = "u") -> np.ndarray:
         The signal (only with a time grid).
     name : str
         Signal of the result to use (default ``u``).
+    on_grid : bool
+        Take the max over the output grid only (what a plot of the saved signal shows).
     """
     _, y = _signal(result_or_t, values, name)
+    extrema = None if on_grid else _extrema(result_or_t, name)
+    if extrema is not None:
+        return np.fmax(extrema.peak[name], np.abs(y).max(axis=0) if y.size else 0.0)
     return np.abs(y).max(axis=0)
+
+
+def _solver_integral(result_or_t, name: str):
+    """The result's integral over every accepted step, when the solver kept it."""
+    if not isinstance(result_or_t, SimulationResult) or result_or_t.extrema is None:
+        return None
+    value = result_or_t.extrema.integrals.get(name)
+    return None if value is None else value.copy()
+
+
+def _extrema(result_or_t, name: str):
+    """The result's extrema over every accepted step, when it kept them for ``name``."""
+    extrema = getattr(result_or_t, "extrema", None) if isinstance(result_or_t, SimulationResult) else None
+    return extrema if extrema is not None and name in extrema.peak else None
 
 
 def control_energy(result_or_t, u=None) -> np.ndarray:
@@ -168,6 +248,9 @@ def control_energy(result_or_t, u=None) -> np.ndarray:
     u : array_like, shape (T,) or (T, n), optional
         The control input (only with a time grid).
     """
+    integral = _solver_integral(result_or_t, "control_energy")
+    if integral is not None:
+        return integral
     t, y = _signal(result_or_t, u, "u")
     return _integral(t, y * y)
 
@@ -184,7 +267,9 @@ def tracking_metrics(result: SimulationResult, *, t_settle: float = 10.0, band: 
     band : float
         Band of the settling time.
 
-    Returns ``{"agents": [{metric: value} per agent], "overall": {metric: value}, "status": ...}``.
+    Returns ``{"agents": [{metric: value} per agent], "overall": {metric: value}, "status": ...}``;
+    ``describe_metric(name)`` says what each metric is (extrema over every accepted solver step,
+    integrals over the output grid).
     """
     if not isinstance(result, SimulationResult):
         raise TypeError(f"result: expected a SimulationResult, got {type(result).__name__}")
@@ -196,6 +281,8 @@ def tracking_metrics(result: SimulationResult, *, t_settle: float = 10.0, band: 
         "rms_dx_last_third": rms_last_third(result),
         f"settling_time_band_{band:g}": settling_time(result, band=band),
         "peak_abs_u": peak_abs(result, name="u"),
+        "peak_abs_u_on_grid": peak_abs(result, name="u", on_grid=True),
+        "peak_abs_uF": peak_abs(result, name="uF"),
         "control_energy": control_energy(result),
     }
     # The Nussbaum arguments, under whichever name the controller gives them.

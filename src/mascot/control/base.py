@@ -22,6 +22,10 @@ Kernel signature::
 - ``sig``: shape (len(signal_names), n) or (0, 0); when it has rows, write every signal.
 - ``counters``: float array; entries from 1 on are the controller's ``counter_names``.
 
+Two optional class attributes feed the solver's watch: ``extrema_signals`` (signals whose true
+extrema over every accepted step are kept, as for dx, u and uF) and ``singular_signal`` (a
+signal, such as Scheme 1's alpha-dot denominator, whose approach to zero is a singularity).
+
 A controller may also set ``parallel_kernel``: the same computation with the agents shared among
 threads (``numba.prange``); ``simulate`` uses it for single runs of large networks
 (``SolverOptions.parallel_agents``), never inside ``simulate_batch``'s parallel loop over runs.
@@ -43,6 +47,11 @@ class Controller:
     kernel: ClassVar[Callable]
     parallel_kernel: ClassVar[Callable | None] = None
     signal_names: ClassVar[tuple[str, ...]] = ()
+    # Signals whose extrema over every accepted step the solver keeps (besides dx, u and uF).
+    extrema_signals: ClassVar[tuple[str, ...]] = ()
+    # A signal whose approach to zero makes the closed loop singular (the solve stops as
+    # ``singular`` when it changes sign or is near zero where the step size collapses).
+    singular_signal: ClassVar[str | None] = None
     counter_names: ClassVar[tuple[str, ...]] = ()
     name: str = "controller"
 

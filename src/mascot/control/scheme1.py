@@ -96,7 +96,10 @@ class Scheme1(Controller):
         "N2",
         "W1_norm",
         "W2_norm",
+        "alpha_dot_denominator",
     )
+    extrema_signals: ClassVar[tuple[str, ...]] = ("kappa1", "kappa2", "alpha_dot")
+    singular_signal: ClassVar[str | None] = "alpha_dot_denominator"
     counter_names: ClassVar[tuple[str, ...]] = ("alpha_dot_ambiguous", "alpha_dot_failures")
 
     def __post_init__(self) -> None:
@@ -326,7 +329,7 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
                 dphi_v += w1[base1 + l] * phi[l] * (vlog[l] - mean_v)
             p_i = dn1 * k1dot * s1 + n1 * ds1
             q_i = n1 * dphi_v
-            alpha_dot, ambiguous, failed = solve_alpha_dot(
+            alpha_dot, ambiguous, failed, denominator = solve_alpha_dot(
                 p_i + q_i * gd[i], q_i * a2[i], n2, r, act_breaks[i], act_slopes[i], act_offsets[i]
             )
             if ambiguous:
@@ -336,6 +339,7 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
         else:
             alpha_dot = (alpha - yc[off_af + i]) / tau
             dyc[off_af + i] = alpha_dot
+            denominator = 1.0
 
         s2 = r - alpha_dot
         u_out[i] = n2 * s2
@@ -362,6 +366,7 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
             sig[7, i] = n2
             sig[8, i] = math.sqrt(w1n)
             sig[9, i] = math.sqrt(w2n)
+            sig[10, i] = denominator
     counters[1] += ambiguous_count
     counters[2] += failed_count
 

@@ -90,6 +90,7 @@ class Scheme2(Controller):
         "N2",
         "theta_hat",
     )
+    extrema_signals: ClassVar[tuple[str, ...]] = ("zeta1", "zeta2")
 
     def __post_init__(self) -> None:
         for name in GAIN_ROWS:

@@ -31,7 +31,7 @@ import numba
 import numpy as np
 
 from .. import _compiled
-from . import _solver
+from . import _monitor, _solver
 
 PLANT_NAMES = ("f", "g", "delta1", "delta2", "actuator")
 # Module-level integers of _solver.py that the solver loop reads (numba freezes them as constants).
@@ -41,6 +41,8 @@ _SOLVER_CONSTANTS = (
     "DIVERGED",
     "STEP_TOO_SMALL",
     "MAX_STEPS",
+    "ESCAPED",
+    "SINGULAR",
     "ST_T",
     "ST_H",
     "ST_GRID",
@@ -55,6 +57,7 @@ import math
 import numpy as np
 from numba import njit, prange
 from mascot._compiled import actuator_eval, leader_eval
+from mascot.simulation._monitor import classify_failure, record_step
 from mascot.simulation._solver import {constants}
 from {kernel_module} import {kernel_name} as controller_kernel
 """
@@ -139,12 +142,15 @@ def _batch_source(n_plant: int, n_q: int) -> str:
     q = ", ".join(f"Q[{k}][r]" for k in range(n_q)) + ("," if n_q == 1 else "")
     return f"""
 @njit(parallel=True, cache=CACHE)
-def run_batch(PL, Q, W, Y, FY, ST, grid, OUT, tab, rtol, atol, order, max_steps, max_abs, C, t0, t1):
+def run_batch(PL, Q, W, Y, FY, ST, grid, OUT, tab, rtol, atol, order, max_steps, max_abs, C, t0, t1, M):
+    SIG, TRACK, ENV, PEAK, PEAK_T, SING_ROW, DIAG, INFO, INTEGRAND_ROWS, INTEGRALS, PREVIOUS = M
     for r in prange(Y.shape[0]):
         p = (({plant}), ({q}), W[r])
+        mon = (SIG[r], TRACK, ENV[r], PEAK[r], PEAK_T[r], SING_ROW, DIAG[r], INFO[r], INTEGRAND_ROWS, INTEGRALS[r],
+               PREVIOUS[r])
         rhs(t0, Y[r], p, FY[r], np.empty((0, 0)), C[r])
         ST[r, 1] = initial_step(t0, Y[r], FY[r], p, rtol, atol, order, t1 - t0, C[r])
-        advance(Y[r], FY[r], ST[r], t1, t1, grid, OUT[r], p, tab, rtol, atol, max_steps, max_abs, C[r])
+        advance(Y[r], FY[r], ST[r], t1, t1, grid, OUT[r], p, tab, rtol, atol, max_steps, max_abs, C[r], mon)
 """
 
 
@@ -242,6 +248,8 @@ def _in_memory(funcs: dict[str, Callable], kernel: Callable, n_q: int) -> PlantK
         "CACHE": False,
         "actuator_eval": _compiled.actuator_eval,
         "leader_eval": _compiled.leader_eval,
+        "record_step": _monitor.record_step,
+        "classify_failure": _monitor.classify_failure,
         "controller_kernel": kernel,
         **{name: getattr(_solver, name) for name in _SOLVER_CONSTANTS},
     }
@@ -263,7 +271,7 @@ def _on_disk(sources: list[str], location: tuple[str, str], n_q: int) -> PlantKe
     digest = hashlib.sha256()
     digest.update(text.encode())
     # numba's cache does not see changes in imported code, so their sources enter the name.
-    for module in (_compiled, _solver, sys.modules[location[0]]):
+    for module in (_compiled, _monitor, _solver, sys.modules[location[0]]):
         digest.update(Path(module.__file__).read_bytes())
     name = f"mascot_plant_{digest.hexdigest()[:20]}"
     if name in sys.modules:

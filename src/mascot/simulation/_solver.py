@@ -19,19 +19,17 @@ import math
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _dop853
 
-# Status codes, shared with the Python side.
-RUNNING = 0
-SUCCESS = 1
-DIVERGED = 2
-STEP_TOO_SMALL = 3
-MAX_STEPS = 4
-STATUS_MESSAGES = {
-    RUNNING: "paused",
-    SUCCESS: "reached the end of the horizon",
-    DIVERGED: "diverged: a state became non-finite or exceeded max_abs_state",
-    STEP_TOO_SMALL: "the step size fell below the floating-point spacing of t (stiff or singular dynamics)",
-    MAX_STEPS: "the number of steps reached max_steps",
-}
+from ._monitor import (  # noqa: F401  (status codes, read by the generated module)
+    DIVERGED,
+    ESCAPED,
+    MAX_STEPS,
+    RUNNING,
+    SINGULAR,
+    STEP_TOO_SMALL,
+    SUCCESS,
+    classify_failure,
+    record_step,
+)
 
 # Layout of the solver state array.
 ST_T, ST_H, ST_GRID, ST_STATUS, ST_STEPS, ST_REJECTED = range(6)
@@ -82,6 +80,8 @@ def initial_step(rhs, t0, y0, f0, p, rtol, atol, order, t_span, counters):
     d1 = math.sqrt(d1 / n)
     h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
     h0 = min(h0, t_span)
+    if not (h0 > 0.0):
+        return 0.0  # a non-finite or vanishing start: ``advance`` stops at once and names why
     y1 = y0 + h0 * f0
     f1 = np.empty(n)
     rhs(t0 + h0, y1, p, f1, np.empty((0, 0)), counters)
@@ -97,13 +97,17 @@ def initial_step(rhs, t0, y0, f0, p, rtol, atol, order, t_span, counters):
     return min(100 * h0, h1, t_span)
 
 
-def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_steps, max_abs, counters):
+def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_steps, max_abs, counters, mon):
     """Integrate from st[ST_T] until t_end (or the first step past t_pause); y, fy updated in place.
 
     ``out[k]`` receives the state at ``grid[k]`` for every grid time passed. ``tab`` is the
-    tuple returned by ``tableau``; DOP853 is recognised by its 12 stages.
+    tuple returned by ``tableau``; DOP853 is recognised by its 12 stages. ``mon`` is what
+    ``_monitor.record_step`` watches; its first entry receives the signals of every trial step.
+    A step size that is not finite, or that falls below 10 spacings of t, stops the solve, and
+    ``_monitor.classify_failure`` names the stop.
     """
     a, b, c, e, e3, e5, err_order = tab
+    sig = mon[0]
     n_stages = b.size
     dop853 = n_stages == 12
     n = y.size
@@ -131,7 +135,8 @@ def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_s
         min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
         rejected_here = False
         while True:
-            if h < min_step:
+            # Written so that a NaN step (a non-finite error estimate) also stops.
+            if not (h >= min_step):
                 status = STEP_TOO_SMALL
                 break
             t_new = t + h
@@ -152,7 +157,7 @@ def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_s
                 for j in range(n_stages):
                     acc += b[j] * k[j, i]
                 y_new[i] = y[i] + hh * acc
-            rhs(t_new, y_new, p, f_new, empty_sig, counters)
+            rhs(t_new, y_new, p, f_new, sig, counters)
             for i in range(n):
                 k[n_stages, i] = f_new[i]
             if dop853:
@@ -194,6 +199,14 @@ def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_s
             rejected_here = True
             rejected += 1
         if status != RUNNING:
+            status = classify_failure(status, t, y, fy, mon)
+            break
+        # The envelope slot of t_new: the first grid time >= t_new.
+        slot = gi
+        while slot < grid.size and grid[slot] < t_new:
+            slot += 1
+        status = record_step(t_new, y_new, slot, mon)
+        if status != RUNNING:
             break
         # Hermite interpolation onto every grid time in (t, t_new].
         while gi < grid.size and grid[gi] <= t_new:
@@ -214,7 +227,7 @@ def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_s
             if not (abs(y_new[i]) <= max_abs):
                 bad = True
         if bad:
-            status = DIVERGED
+            status = classify_failure(DIVERGED, t, y, fy, mon)
             break
     st[ST_T] = t
     st[ST_H] = h

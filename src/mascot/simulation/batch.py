@@ -17,10 +17,9 @@ from ..analysis.metrics import tracking_metrics
 from ..control.base import Controller
 from ..problem.problem import Problem
 from . import _solver
-from ._engine import initial_state, pack, start_filters
 from ._plant import plant_kernels
 from .result import SimulationResult
-from .simulate import SolverOptions, _grid, derived_signals, status_message
+from .simulate import NON_FINITE, SHARED_WATCH, SolverOptions, _grid, _Run, finish_run, start_run
 
 __all__ = ["simulate_batch", "BatchResult", "apply_variation"]
 
@@ -34,8 +33,9 @@ class BatchResult:
     Attributes
     ----------
     rows : list of dict
-        Per run: its index, the variation, status, t_final, steps and the overall (worst-agent)
-        tracking metrics.
+        Per run: its index, the variation, status, t_final, steps, the failing follower (0 when
+        none), the smallest exact alpha-dot denominator, a ``near_singular`` warning and the
+        overall (worst-agent) tracking metrics.
     results : list of SimulationResult or None
         The trajectories, when ``keep_results=True``.
     wall_time_s : float
@@ -137,7 +137,6 @@ def simulate_batch(
         raise ValueError(f"chunk_size: expected a positive integer, got {chunk_size!r}")
     grid = _grid(float(t0), float(t1), saveat)
     tab = _solver.tableau(solver.method)
-    counter_names = ("nfev", *controller.counter_names)
     rows, results = [], [] if keep_results else None
     kernels = None
     for first in range(0, len(variations), chunk_size):
@@ -145,56 +144,77 @@ def simulate_batch(
         pairs = [apply_variation(problem, controller, v) for v in chunk]
         for variation, (prob, _) in zip(chunk, pairs, strict=True):
             _check_same_structure(problem, prob, variation)
-        packed = [pack(prob, ctrl) for prob, ctrl in pairs]
         if kernels is None:
             kernels = plant_kernels(
-                problem.agents, type(controller).kernel, problem.actuator.schedule(), len(packed[0][1])
+                problem.agents, type(controller).kernel, problem.actuator.schedule(), len(controller.pack(problem))
             )
-        y0 = []
-        for (prob, ctrl), p in zip(pairs, packed, strict=True):
-            y = initial_state(prob, ctrl)
-            start_filters(t0, y, prob, ctrl, kernels.rhs, p)
-            y0.append(y)
-        runs = len(chunk)
-        plant = _stack([p[0] for p in packed], "plant")
-        q = _stack([p[1] for p in packed], "controller")
-        work = np.ascontiguousarray(np.stack([p[2] for p in packed]))
-        y = np.ascontiguousarray(np.stack(y0))
+        runs = [start_run(prob, ctrl, kernels, grid, t0, t1) for prob, ctrl in pairs]
+        plant = _stack([r.p[0] for r in runs], "plant")
+        q = _stack([r.p[1] for r in runs], "controller")
+        work = np.ascontiguousarray(np.stack([r.p[2] for r in runs]))
+        y = np.ascontiguousarray(np.stack([r.y for r in runs]))
         fy = np.empty_like(y)
-        st = np.zeros((runs, 6))
-        st[:, _solver.ST_T] = t0
-        out = np.full((runs, grid.size, y.shape[1]), np.nan)
-        if grid[0] == t0:
-            out[:, 0] = y
-            st[:, _solver.ST_GRID] = 1
-        counters = np.zeros((runs, len(counter_names)))
+        st = np.ascontiguousarray(np.stack([r.st for r in runs]))
+        out = np.ascontiguousarray(np.stack([r.out for r in runs]))
+        counters = np.ascontiguousarray(np.stack([r.counters for r in runs]))
+        finite = np.array([r.finite for r in runs])
+        # A run that starts non-finite takes no step (its horizon is empty).
+        st[~finite, _solver.ST_T] = t1
+        mon = tuple(
+            runs[0].mon[k] if k in SHARED_WATCH else np.ascontiguousarray(np.stack([r.mon[k] for r in runs]))
+            for k in range(len(runs[0].mon))
+        )
         # Runs differ in cost by orders of magnitude: hand them out one at a time, not in blocks.
         with numba.parallel_chunksize(1):
             kernels.run_batch(
                 plant, q, work, y, fy, st, grid, out, tab, solver.rtol, solver.atol, tab[-1],
-                int(solver.max_steps), solver.max_abs_state, counters, float(t0), float(t1),
+                int(solver.max_steps), solver.max_abs_state, counters, float(t0), float(t1), mon,
             )  # fmt: skip
-        for r in range(runs):
-            p_r = (tuple(a[r] for a in plant), tuple(a[r] for a in q), work[r])
-            t_out, states, signals = derived_signals(kernels, pairs[r][1], problem.n, grid, out[r], st[r], p_r)
-            status, message = status_message(st[r])
-            stats = {"steps": int(st[r, _solver.ST_STEPS]), "t_final": float(st[r, _solver.ST_T])}
+        for r, run in enumerate(runs):
+            if not run.finite:
+                st[r, _solver.ST_T] = t0
+                st[r, _solver.ST_STATUS] = NON_FINITE
+            done = finish_run(
+                kernels,
+                pairs[r][1],
+                problem,
+                grid,
+                _Run(
+                    (tuple(a[r] for a in plant), tuple(a[r] for a in q), work[r]),
+                    y[r], fy[r], counters[r],
+                    tuple(m if k in SHARED_WATCH else m[r] for k, m in enumerate(mon)),
+                    st[r], out[r], run.finite,
+                ),
+                solver,
+            )  # fmt: skip
             attrs = {"problem": problem.name, **pairs[r][1].describe()}
-            result = SimulationResult(t_out, signals, states, status, message, stats, attrs)
+            result = SimulationResult(done.t, done.signals, done.states, done.status, done.message, done.stats, attrs,
+                                      done.extrema)  # fmt: skip
             metrics = tracking_metrics(result)
             rows.append(
                 {
                     "run": first + r,
                     **{k: _plain(v) for k, v in chunk[r].items()},
-                    "status": status,
-                    "t_final": float(st[r, _solver.ST_T]),
-                    "steps": int(st[r, _solver.ST_STEPS]),
+                    "status": done.status,
+                    "t_final": done.stats["t_final"],
+                    "steps": done.stats["steps"],
+                    **_diagnostics(done.stats),
                     **metrics["overall"],
                 }
             )
             if keep_results:
                 results.append(result)
     return BatchResult(rows, results, time.perf_counter() - start)
+
+
+def _diagnostics(stats: dict) -> dict:
+    """The failing follower (0 when none) and the alpha-dot denominator watch of one run."""
+    agent = stats.get("failing_agent")
+    return {
+        "failing_agent": 0 if agent is None else int(agent),
+        "min_alpha_dot_denominator": float(stats.get("min_alpha_dot_denominator", float("nan"))),
+        "near_singular": bool(stats.get("near_singular", False)),
+    }
 
 
 def _plain(value):

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["SimulationResult", "SimulationError", "SIGNAL_UNITS"]
+__all__ = ["SimulationResult", "SimulationError", "SIGNAL_UNITS", "Extrema", "Verification"]
 
 # Units and descriptions used by the xarray export and the figures.
 SIGNAL_UNITS = {
@@ -27,6 +27,7 @@ SIGNAL_UNITS = {
     "N2": ("N(kappa_i2)", ""),
     "W1_norm": ("||W_i1||", ""),
     "W2_norm": ("||W_i2||", ""),
+    "alpha_dot_denominator": ("denominator of the exact alpha_i' equation", ""),
     "varpi": ("filtered virtual control varpi_i", "1/s"),
     "zeta1": ("Nussbaum argument zeta_i1", ""),
     "zeta2": ("Nussbaum argument zeta_i2", ""),
@@ -51,6 +52,100 @@ class SimulationError(RuntimeError):
 
 
 @dataclass(frozen=True, eq=False)
+class Extrema:
+    """Extrema of signals over every accepted step of a solve, not over the output grid.
+
+    The solver evaluates every signal at the end of every accepted step; these are kept for
+    the plant's ``dx, u, uF`` and the controller's ``extrema_signals`` (Scheme 1: ``kappa1,
+    kappa2, alpha_dot``), together with the output grid's own values.
+
+    Attributes
+    ----------
+    envelope : dict of str to ndarray, shape (T, n)
+        ``envelope[name][k]``: max |signal| over the accepted steps in (t[k-1], t[k]] and the
+        value at t[k]; the max over a window of output intervals is the max over the solution.
+    tail : dict of str to ndarray, shape (n,)
+        max |signal| over the accepted steps after the last output time (a solve that stopped).
+    peak, peak_time : dict of str to ndarray, shape (n,)
+        max |signal| over the whole solve and when it occurred (s).
+    min_denominator, min_denominator_time : ndarray, shape (n,), or None
+        The smallest |denominator| of the exact alpha-dot equation of each agent and when.
+    integrals : dict of str to ndarray, shape (n,)
+        ``iae``, ``ise``, ``itae``, ``control_energy``: integrals of |dx|, dx^2, t |dx| and u^2
+        over the solve, trapezoidal sums over the accepted steps.
+    """
+
+    envelope: dict
+    tail: dict
+    peak: dict
+    peak_time: dict
+    min_denominator: np.ndarray | None = None
+    min_denominator_time: np.ndarray | None = None
+    integrals: dict = field(default_factory=dict)
+
+    def window_max(self, name: str, t: np.ndarray, values: np.ndarray, t_start: float) -> np.ndarray:
+        """max |signal| over [t_start, end of the solve], per agent (NaN if the window is empty).
+
+        ``t``, ``values``: the output grid and the signal on it. Exact when t_start is an
+        output time; otherwise the output interval holding t_start counts by its end value only.
+        """
+        env = self.envelope[name]
+        if t.size == 0 or t[-1] < t_start:
+            return np.full(env.shape[1], np.nan)
+        samples = np.abs(values[t >= t_start]).max(axis=0)
+        # Interval k is (t[k-1], t[k]]: inside the window when t[k-1] >= t_start.
+        inside = np.zeros(t.size, dtype=bool)
+        inside[1:] = t[:-1] >= t_start
+        value = np.fmax(env[inside].max(axis=0), samples) if inside.any() else samples
+        return np.fmax(value, self.tail[name])
+
+
+@dataclass(frozen=True)
+class Verification:
+    """The comparison of a run with the same run at tighter tolerances (``simulate(verify=True)``).
+
+    Attributes
+    ----------
+    rtol, atol : float
+        Tolerances of the reference run.
+    status, reference_status : str
+        Status of the run and of the reference.
+    changes : dict of str to (float, float, float)
+        Per overall metric: (value, reference value, relative change).
+    tolerance : float
+        Largest relative change of a converged run.
+    converged : bool
+        Same status and every change within ``tolerance``.
+    """
+
+    rtol: float
+    atol: float
+    status: str
+    reference_status: str
+    changes: dict
+    tolerance: float
+    converged: bool
+
+    def digits(self, name: str) -> int:
+        """Significant digits of a metric that the reference confirms (0 to 15)."""
+        change = self.changes[name][2]
+        if not np.isfinite(change):
+            return 0
+        if change == 0.0:
+            return 15
+        return int(max(0, min(15, np.floor(-np.log10(2.0 * change)))))
+
+    def summary(self) -> str:
+        """One line: converged or not, and the largest relative change."""
+        finite = {k: c[2] for k, c in self.changes.items() if np.isfinite(c[2])}
+        worst = max(finite, key=finite.get) if finite else None
+        verdict = "converged" if self.converged else "UNCONVERGED"
+        tail = f"; largest relative change {finite[worst]:.2g} ({worst})" if worst else ""
+        status = "" if self.status == self.reference_status else f"; status {self.status} -> {self.reference_status}"
+        return f"{verdict} against rtol {self.rtol:g}, atol {self.atol:g}{status}{tail}"
+
+
+@dataclass(frozen=True, eq=False)
 class SimulationResult:
     """Closed-loop trajectories of every follower.
 
@@ -65,7 +160,11 @@ class SimulationResult:
     states : ndarray, shape (T, state size)
         The raw saved states the signals were computed from.
     status : str
-        ``"success"``, ``"diverged"``, ``"step_too_small"`` or ``"max_steps"``.
+        ``"success"``; ``"escaped"`` (a follower's state ran away in finite time),
+        ``"singular"`` (an exact alpha-dot denominator reached zero), ``"diverged"`` (a state
+        passed ``max_abs_state`` growing no faster than exponentially), ``"step_too_small"``
+        (the step size collapsed for none of these reasons), ``"max_steps"`` (inconclusive) or
+        ``"non_finite"`` (the initial state or its derivative is not finite).
     message : str
         What happened, in words.
     stats : dict
@@ -73,6 +172,10 @@ class SimulationResult:
         compile and run wall times (s).
     attrs : dict
         Metadata: problem and controller names, solver options, horizon.
+    extrema : Extrema or None
+        Extrema over every accepted step (what the metrics use).
+    verification : Verification or None
+        The comparison with a run at tighter tolerances, when ``simulate(verify=True)``.
     """
 
     t: np.ndarray
@@ -82,6 +185,13 @@ class SimulationResult:
     message: str
     stats: dict
     attrs: dict = field(default_factory=dict)
+    extrema: Extrema | None = None
+    verification: Verification | None = None
+
+    @property
+    def converged(self) -> bool | None:
+        """Whether a run at tighter tolerances confirms this one (None when not verified)."""
+        return None if self.verification is None else self.verification.converged
 
     @property
     def success(self) -> bool:
@@ -117,6 +227,8 @@ class SimulationResult:
         attrs.update({f"stats_{k}": _attr(v) for k, v in self.stats.items()})
         attrs["status"] = self.status
         attrs["message"] = self.message
+        if self.verification is not None:
+            attrs["verification"] = self.verification.summary()
         return xr.Dataset(
             data_vars,
             coords={"time": ("time", self.t, {"units": "s"}), "agent": agents},

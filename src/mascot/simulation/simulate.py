@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numba
 import numpy as np
@@ -13,17 +13,35 @@ from ..control.base import Controller
 from ..problem.problem import Problem
 from . import _solver
 from ._engine import initial_state, pack, signal_names, start_filters
+from ._monitor import (
+    CP_NEW,
+    CP_OLD,
+    D_LAST,
+    D_MIN,
+    D_MIN_T,
+    DIAG_ROWS,
+    I_AGENT,
+    I_CP_NEW_T,
+    I_CP_OLD_T,
+    I_CP_SPACING,
+    I_EVIDENCE,
+    I_T_PREVIOUS,
+    INFO_SIZE,
+    INTEGRAL_ROWS,
+)
 from ._plant import plant_kernels
-from .result import SimulationError, SimulationResult
+from .result import Extrema, SimulationError, SimulationResult, Verification
 
 __all__ = ["SolverOptions", "simulate"]
 
-_STATUS_NAMES = {
-    _solver.SUCCESS: "success",
-    _solver.DIVERGED: "diverged",
-    _solver.STEP_TOO_SMALL: "step_too_small",
-    _solver.MAX_STEPS: "max_steps",
-}
+# Set from Python when the initial state or its derivative is not finite (no step is taken).
+NON_FINITE = 7
+# Plant signals whose extrema over every accepted step the solver keeps.
+EXTREMA_SIGNALS = ("dx", "u", "uF")
+# Entries of the watch tuple that every run of a batch shares (the signal rows it reads).
+SHARED_WATCH = (1, 5, 8)
+# A run whose smallest alpha-dot denominator fell below this passed near a singular point.
+NEAR_SINGULAR_DENOMINATOR = 0.1
 
 
 @dataclass(frozen=True)
@@ -39,7 +57,8 @@ class SolverOptions:
     max_steps : int
         Stop with status ``max_steps`` after this many accepted steps (0: no limit).
     max_abs_state : float
-        Stop with status ``diverged`` when any state exceeds this in absolute value.
+        Stop when any state exceeds this in absolute value: status ``escaped`` when a
+        follower's growth is faster than exponential (a finite-time escape), else ``diverged``.
     parallel_agents : int
         A single run of at least this many agents shares the agents among numba's threads,
         when the controller has a ``parallel_kernel`` (0: never). The states are the same
@@ -93,6 +112,9 @@ def simulate(
     progress: bool = False,
     throw: bool = False,
     metadata: dict | None = None,
+    verify: bool = False,
+    verify_factor: float = 100.0,
+    verify_rtol: float = 1e-2,
 ) -> SimulationResult:
     """Integrate the closed loop of ``problem`` under ``controller`` from t0 to t1.
 
@@ -115,6 +137,10 @@ def simulate(
         returning a result whose ``status`` says so.
     metadata : dict, optional
         Extra entries for ``result.attrs`` (for example the scenario the run came from).
+    verify : bool
+        Solve again with rtol and atol divided by ``verify_factor`` and attach the comparison
+        (``result.verification``): the run is *converged* when the status is the same and every
+        metric of ``tracking_metrics`` changes by at most ``verify_rtol`` (relative).
 
     Returns
     -------
@@ -136,17 +162,11 @@ def simulate(
     grid = _grid(t0, t1, saveat)
 
     start = time.perf_counter()
-    p = pack(problem, controller)
-    y = initial_state(problem, controller)
     kernel = _kernel_for(controller, problem.n, solver)
-    kernels = plant_kernels(problem.agents, kernel, problem.actuator.schedule(), len(p[1]))
-    rhs = kernels.rhs
-    tab = _solver.tableau(solver.method)
-    counter_names = ("nfev", *controller.counter_names)
-    counters = np.zeros(len(counter_names))
-    fy = np.empty_like(y)
+    schedule = problem.actuator.schedule()
+    kernels = plant_kernels(problem.agents, kernel, schedule, len(controller.pack(problem)))
     try:
-        rhs(t0, y, p, fy, np.empty((0, 0)), counters)
+        run = start_run(problem, controller, kernels, grid, t0, t1)
     except numba.core.errors.NumbaError as exc:
         # numba's report is long; its first line that is not pipeline context says what is wrong.
         lines = [line for line in str(exc).splitlines() if line.strip()]
@@ -154,50 +174,40 @@ def simulate(
         raise TypeError(
             f"agents: the plant functions or the controller kernel could not be compiled by numba: {reason}"
         ) from exc
-    start_filters(t0, y, problem, controller, rhs, p)
-    rhs(t0, y, p, fy, np.empty((0, 0)), counters)
-    h0 = kernels.initial_step(t0, y, fy, p, solver.rtol, solver.atol, tab[-1], t1 - t0, counters)
-    out = np.full((grid.size, y.size), np.nan)
-    st = np.array([t0, h0, 0.0, 0.0, 0.0, 0.0])
-    if grid[0] == t0:
-        out[0] = y
-        st[_solver.ST_GRID] = 1
-    args = (grid, out, p, tab, solver.rtol, solver.atol, int(solver.max_steps), solver.max_abs_state, counters)
+    tab = _solver.tableau(solver.method)
+    run.st[_solver.ST_H] = kernels.initial_step(
+        t0, run.y, run.fy, run.p, solver.rtol, solver.atol, tab[-1], t1 - t0, run.counters
+    )
+    args = (grid, run.out, run.p, tab, solver.rtol, solver.atol, int(solver.max_steps), solver.max_abs_state)
+    args = (*args, run.counters, run.mon)
     # A zero-length call compiles the solver for this plant, so the compile time is reported apart.
-    kernels.advance(y, fy, st, t0, t0, *args)
-    st[_solver.ST_STATUS] = _solver.RUNNING
+    kernels.advance(run.y, run.fy, run.st, t0, t0, *args)
+    run.st[_solver.ST_STATUS] = _solver.RUNNING
     compile_time = time.perf_counter() - start
 
     start = time.perf_counter()
-    pauses = np.linspace(t0, t1, 51)[1:] if progress else np.array([t1])
-    bar = _progress_bar(t1 - t0, problem, controller) if progress else None
-    for t_pause in pauses:
-        kernels.advance(y, fy, st, t1, t_pause, *args)
+    if not run.finite:
+        run.st[_solver.ST_STATUS] = NON_FINITE
+    else:
+        pauses = np.linspace(t0, t1, 51)[1:] if progress else np.array([t1])
+        bar = _progress_bar(t1 - t0, problem, controller) if progress else None
+        for t_pause in pauses:
+            kernels.advance(run.y, run.fy, run.st, t1, t_pause, *args)
+            if bar is not None:
+                bar.update(min(run.st[_solver.ST_T], t1) - t0 - bar.n)
+            if run.st[_solver.ST_STATUS] != _solver.RUNNING:
+                break
         if bar is not None:
-            bar.update(min(st[_solver.ST_T], t1) - t0 - bar.n)
-        if st[_solver.ST_STATUS] != _solver.RUNNING:
-            break
-    if bar is not None:
-        bar.close()
+            bar.close()
     solve_time = time.perf_counter() - start
 
-    t_out, states, signals = derived_signals(kernels, controller, problem.n, grid, out, st, p)
-
+    done = finish_run(kernels, controller, problem, grid, run, solver)
     stats = {
-        "steps": int(st[_solver.ST_STEPS]),
-        "rejected_steps": int(st[_solver.ST_REJECTED]),
-        "t_final": float(st[_solver.ST_T]),
-        **{name: int(counters[k]) for k, name in enumerate(counter_names)},
+        **done.stats,
         "compile_time_s": compile_time,
         "cached_on_disk": kernels.cached_on_disk,
         "solve_time_s": solve_time,
     }
-    status, message = status_message(st)
-    if stats.get("alpha_dot_ambiguous") or stats.get("alpha_dot_failures"):
-        message += (
-            f"; exact alpha-dot: {stats['alpha_dot_ambiguous']} evaluations without a guaranteed unique root, "
-            f"{stats['alpha_dot_failures']} without any root"
-        )
     attrs = {
         "problem": problem.name,
         **controller.describe(),
@@ -206,10 +216,58 @@ def simulate(
         **{f"solver_{k}": v for k, v in asdict(solver).items()},
         **(metadata or {}),
     }
-    result = SimulationResult(t_out, signals, states, status, message, stats, attrs)
+    result = SimulationResult(done.t, done.signals, done.states, done.status, done.message, stats, attrs, done.extrema)
+    if verify:
+        result = verify_result(
+            result, problem, controller, t0=t0, t1=t1, saveat=saveat, solver=solver, factor=verify_factor,
+            rtol=verify_rtol, metadata=metadata,
+        )  # fmt: skip
     if throw and not result.success:
-        raise SimulationError(message, result)
+        raise SimulationError(result.message, result)
     return result
+
+
+def tightened(solver: SolverOptions, factor: float) -> SolverOptions:
+    """The solver with rtol and atol divided by ``factor`` (and room for the extra steps)."""
+    steps = 0 if solver.max_steps == 0 else int(solver.max_steps * max(1.0, factor ** (1.0 / 5.0)) * 2)
+    return replace(solver, rtol=solver.rtol / factor, atol=solver.atol / factor, max_steps=steps)
+
+
+def compare_runs(result: SimulationResult, reference: SimulationResult, solver: SolverOptions, tolerance: float):
+    """The ``Verification`` of ``result`` by ``reference`` (the same run at tighter tolerances)."""
+    from ..analysis.metrics import tracking_metrics
+
+    ours = {"t_final": result.stats["t_final"], **tracking_metrics(result)["overall"]}
+    theirs = {"t_final": reference.stats["t_final"], **tracking_metrics(reference)["overall"]}
+    changes = {}
+    for name, value in ours.items():
+        if name.endswith("_on_grid"):
+            continue  # a sample of the output grid, not a property of the solution
+        ref = theirs.get(name, float("nan"))
+        if np.isnan(value) and np.isnan(ref):
+            change = 0.0
+        elif np.isnan(value) or np.isnan(ref):
+            change = float("inf")
+        else:
+            change = abs(value - ref) / max(abs(ref), 1e-300) if value != ref else 0.0
+        changes[name] = (float(value), float(ref), float(change))
+    converged = result.status == reference.status and all(c[2] <= tolerance for c in changes.values())
+    return Verification(
+        solver.rtol, solver.atol, result.status, reference.status, changes, float(tolerance), bool(converged)
+    )
+
+
+def verify_result(result, problem, controller, *, t0, t1, saveat, solver, factor, rtol, metadata) -> SimulationResult:
+    """``result`` with its ``Verification`` attached: the same run at rtol, atol / factor."""
+    finite_scalar("verify_factor", factor, positive_only=True)
+    finite_scalar("verify_rtol", rtol, positive_only=True)
+    if factor <= 1.0:
+        raise ValueError(f"verify_factor: must be > 1 (the reference run must be tighter), got {factor}")
+    tight = tightened(solver, factor)
+    reference = simulate(problem, controller, t0=t0, t1=t1, saveat=saveat, solver=tight, metadata=metadata)
+    verification = compare_runs(result, reference, tight, rtol)
+    message = result.message + ("" if verification.converged else f"; {verification.summary()}")
+    return replace(result, verification=verification, message=message)
 
 
 def _kernel_for(controller: Controller, n: int, solver: SolverOptions):
@@ -218,6 +276,137 @@ def _kernel_for(controller: Controller, n: int, solver: SolverOptions):
     if parallel is not None and 0 < solver.parallel_agents <= n and numba.get_num_threads() > 1:
         return parallel
     return type(controller).kernel
+
+
+@dataclass
+class _Run:
+    """What one solve holds: the packed parameters, the state, the solver's and the watch's arrays."""
+
+    p: tuple
+    y: np.ndarray
+    fy: np.ndarray
+    counters: np.ndarray
+    mon: tuple
+    st: np.ndarray
+    out: np.ndarray
+    finite: bool
+
+
+def start_run(problem: Problem, controller: Controller, kernels, grid: np.ndarray, t0: float, t1: float) -> _Run:
+    """Pack, set the initial state (filters included) and the solver's watch of one run."""
+    n = problem.n
+    names = signal_names(controller)
+    p = pack(problem, controller)
+    y = initial_state(problem, controller)
+    counters = np.zeros(1 + len(controller.counter_names))
+    start_filters(t0, y, problem, controller, kernels.rhs, p)
+    fy = np.empty_like(y)
+    sig = np.zeros((len(names), n))
+    kernels.rhs(t0, y, p, fy, sig, counters)
+    tracked = [k for k in (*EXTREMA_SIGNALS, *controller.extrema_signals) if k in names]
+    track = np.array([names.index(k) for k in tracked], dtype=np.int64)
+    peak = np.abs(sig[track])
+    envelope = np.zeros((grid.size + 1, track.size, n))
+    envelope[0] = peak
+    sing_name = controller.singular_signal
+    sing_row = names.index(sing_name) if sing_name in names else -1
+    diag = np.zeros((DIAG_ROWS, n))
+    diag[D_MIN] = np.abs(sig[sing_row]) if sing_row >= 0 else np.inf
+    diag[D_MIN_T] = t0
+    diag[D_LAST] = sig[sing_row] if sing_row >= 0 else 1.0
+    size = np.maximum(np.abs(y[:n]), np.abs(y[n : 2 * n]))
+    diag[CP_OLD] = size
+    diag[CP_NEW] = size
+    info = np.zeros(INFO_SIZE)
+    info[[I_CP_OLD_T, I_CP_NEW_T]] = t0
+    info[I_CP_SPACING] = (t1 - t0) / 1000.0
+    info[I_AGENT] = -1
+    info[I_T_PREVIOUS] = t0
+    integrand_rows = np.array([names.index("dx"), names.index("u")], dtype=np.int64)
+    previous = np.ascontiguousarray(sig[integrand_rows])
+    integrals = np.zeros((INTEGRAL_ROWS, n))
+    mon = (sig, track, envelope, peak, np.full_like(peak, t0), np.int64(sing_row), diag, info)
+    mon = (*mon, integrand_rows, integrals, previous)
+    st = np.array([t0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    out = np.full((grid.size, y.size), np.nan)
+    if grid[0] == t0:
+        out[0] = y
+        st[_solver.ST_GRID] = 1
+    finite = bool(np.all(np.isfinite(y)) and np.all(np.isfinite(fy)))
+    if not finite:
+        bad = ~(np.isfinite(y[:n]) & np.isfinite(y[n : 2 * n]) & np.isfinite(fy[:n]) & np.isfinite(fy[n : 2 * n]))
+        info[I_AGENT] = int(np.argmax(bad)) if bad.any() else -1
+    return _Run(p, y, fy, counters, mon, st, out, finite)
+
+
+@dataclass
+class _Done:
+    t: np.ndarray
+    states: np.ndarray
+    signals: dict
+    extrema: Extrema
+    status: str
+    message: str
+    stats: dict
+
+
+def finish_run(kernels, controller: Controller, problem: Problem, grid, run: _Run, solver: SolverOptions) -> _Done:
+    """Signals on the saved grid, the extrema over every accepted step, the named status."""
+    n = problem.n
+    t_out, states, signals = derived_signals(kernels, controller, n, grid, run.out, run.st, run.p)
+    sig, track, envelope, peak, peak_t, sing_row, diag, info, _, integrals, _ = run.mon
+    names = signal_names(controller)
+    n_saved = t_out.size
+    env, tail, peaks, times = {}, {}, {}, {}
+    for r, row in enumerate(track):
+        name = names[row]
+        sampled = np.abs(signals[name])
+        env[name] = np.fmax(envelope[:n_saved, r], sampled)
+        tail[name] = envelope[n_saved:, r].max(axis=0) if n_saved < envelope.shape[0] else np.zeros(n)
+        peaks[name] = peak[r].copy()
+        times[name] = peak_t[r].copy()
+        if n_saved:
+            # A grid value is a point of the solution too (the interpolant between two steps).
+            k = np.argmax(np.where(np.isnan(sampled), -np.inf, sampled), axis=0)
+            higher = sampled[k, np.arange(n)] > peaks[name]
+            peaks[name] = np.where(higher, sampled[k, np.arange(n)], peaks[name])
+            times[name] = np.where(higher, t_out[k], times[name])
+    has_denominator = int(sing_row) >= 0
+    extrema = Extrema(
+        env,
+        tail,
+        peaks,
+        times,
+        diag[D_MIN].copy() if has_denominator else None,
+        diag[D_MIN_T].copy() if has_denominator else None,
+        dict(zip(("iae", "ise", "itae", "control_energy"), integrals.copy(), strict=True)),
+    )
+    counter_names = ("nfev", *controller.counter_names)
+    stats = {
+        "steps": int(run.st[_solver.ST_STEPS]),
+        "rejected_steps": int(run.st[_solver.ST_REJECTED]),
+        "t_final": float(run.st[_solver.ST_T]),
+        **{name: int(run.counters[k]) for k, name in enumerate(counter_names)},
+    }
+    status, message, agent = status_message(run.st, info, run.y, run.fy, n, solver)
+    stats["failing_agent"] = agent
+    if has_denominator:
+        i = int(np.argmin(diag[D_MIN]))
+        stats["min_alpha_dot_denominator"] = float(diag[D_MIN, i])
+        stats["min_alpha_dot_denominator_agent"] = i + 1
+        stats["t_min_alpha_dot_denominator"] = float(diag[D_MIN_T, i])
+        stats["near_singular"] = bool(diag[D_MIN, i] < NEAR_SINGULAR_DENOMINATOR) and status != "singular"
+        if stats["near_singular"]:
+            message += (
+                f"; warning: follower {i + 1} passed near a singular exact alpha-dot (eq. (39)): its denominator "
+                f"fell to {diag[D_MIN, i]:.3g} at t = {diag[D_MIN_T, i]:.6g} s"
+            )
+    if stats.get("alpha_dot_ambiguous") or stats.get("alpha_dot_failures"):
+        message += (
+            f"; exact alpha-dot: {stats['alpha_dot_ambiguous']} evaluations without a guaranteed unique root, "
+            f"{stats['alpha_dot_failures']} without any root"
+        )
+    return _Done(t_out, states, signals, extrema, status, message, stats)
 
 
 def derived_signals(kernels, controller: Controller, n: int, grid, out, st, p) -> tuple:
@@ -232,13 +421,59 @@ def derived_signals(kernels, controller: Controller, n: int, grid, out, st, p) -
     return t_out, states, {name: np.ascontiguousarray(signals_arr[:, k, :]) for k, name in enumerate(names)}
 
 
-def status_message(st) -> tuple[str, str]:
-    """(status, message) of a solver state array."""
+def status_message(st, info, y, fy, n: int, solver: SolverOptions) -> tuple[str, str, int | None]:
+    """(status, message, failing follower numbered from 1 or None) of a finished solve."""
     code = int(st[_solver.ST_STATUS])
-    message = _solver.STATUS_MESSAGES[code]
-    if code != _solver.SUCCESS:
-        message = f"{message} at t = {st[_solver.ST_T]:.6g} s"
-    return _STATUS_NAMES[code], message
+    t = st[_solver.ST_T]
+    agent = int(info[I_AGENT])
+    x, v = y[:n], y[n : 2 * n]
+    if code == _solver.SUCCESS:
+        return "success", "reached the end of the horizon", None
+    if code == NON_FINITE:
+        who = f" (follower {agent + 1})" if agent >= 0 else ""
+        failing = agent + 1 if agent >= 0 else None
+        return "non_finite", f"the initial state or its derivative is not finite{who}", failing
+    if code == _solver.MAX_STEPS:
+        message = (
+            f"the number of steps reached max_steps = {solver.max_steps:,} at t = {t:.6g} s: inconclusive "
+            "(the run may finish with a larger SolverOptions.max_steps)"
+        )
+        return "max_steps", message, None
+    if code == _solver.ESCAPED:
+        i = agent
+        message = (
+            f"follower {i + 1} escaped in finite time at t = {t:.6g} s (x_{i + 1} = {x[i]:.3g}, v_{i + 1} = "
+            f"{v[i]:.3g} and growing {info[I_EVIDENCE]:.3g} times faster than its average exponential rate)"
+        )
+        return "escaped", message, i + 1
+    if code == _solver.SINGULAR:
+        i = agent
+        message = (
+            f"the exact alpha-dot equation of follower {i + 1} (alpha_{i + 1}' in u_{i + 1}, eq. (39)) became singular "
+            f"at t = {t:.6g} s: its denominator 1 + (d alpha/d v) a_{i + 1}2 (actuator slope) N(kappa_{i + 1}2) "
+            f"reached {info[I_EVIDENCE]:.3g}; alpha' and u grow like its inverse"
+        )
+        return "singular", message, i + 1
+    if code == _solver.DIVERGED:
+        size = np.maximum(np.abs(x), np.abs(v))
+        i = int(np.nanargmax(np.where(np.isfinite(size), size, np.inf)))
+        message = (
+            f"follower {i + 1} diverged: its state exceeded max_abs_state = {solver.max_abs_state:.3g} at t = "
+            f"{t:.6g} s (x_{i + 1} = {x[i]:.3g}, v_{i + 1} = {v[i]:.3g}), growing no faster than exponentially"
+        )
+        return "diverged", message, i + 1
+    # STEP_TOO_SMALL: neither an escape nor a singular alpha-dot. Name the fastest follower.
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = solver.atol + solver.rtol * np.abs(y)
+        rate = np.abs(fy) / scale
+    per_agent = np.fmax(rate[:n], rate[n : 2 * n])
+    i = int(np.argmax(np.where(np.isfinite(per_agent), per_agent, np.inf)))
+    message = (
+        f"the step size collapsed (below 10 floating-point spacings of t) at t = {t:.6g} s with every state "
+        f"bounded and no singular alpha-dot: stiff dynamics, a discontinuity or a non-finite right-hand side; "
+        f"fastest follower {i + 1} (x' = {fy[i]:.3g}, v' = {fy[n + i]:.3g})"
+    )
+    return "step_too_small", message, i + 1
 
 
 def _progress_bar(total: float, problem: Problem, controller: Controller):

@@ -1,0 +1,179 @@
+"""What the compiled solver watches at every accepted step: extrema, the alpha-dot denominator, growth.
+
+The solver evaluates the right-hand side at the end of every trial step anyway (the first stage
+of the next step); there it also writes every signal into a scratch array, and ``record_step``
+folds the accepted ones into
+
+- ``envelope[k, r, i]``: max |signal r| of agent i over the accepted step ends in
+  (grid[k-1], grid[k]] (slot G: past the last grid time), so an extremum over any window of
+  grid intervals is the extremum over every accepted step, whatever the output grid;
+- ``peak[r, i]``, ``peak_t[r, i]``: max |signal r| over the whole solve and when it occurred;
+- ``diag``: per agent, the smallest |denominator| of the exact alpha-dot equation seen and when,
+  its last value, and the size max(|x_i|, |v_i|) at two checkpoints (for escape detection);
+- ``integrals``: per agent, the trapezoidal sums over the accepted steps of |dx|, dx^2, t |dx|
+  and u^2 (IAE, ISE, ITAE, control energy), from the signals ``integrand_rows`` = (dx, u), with
+  the previous step's values in ``previous``.
+
+``classify_failure`` names a stop for what happened. Layout of ``info``: checkpoint times
+(old, new), checkpoint spacing, failing agent, the evidence value.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# Status codes of a solve, shared with the Python side.
+RUNNING = 0
+SUCCESS = 1
+DIVERGED = 2
+STEP_TOO_SMALL = 3
+MAX_STEPS = 4
+ESCAPED = 5
+SINGULAR = 6
+
+# diag rows
+D_MIN = 0  # smallest |denominator| over accepted steps
+D_MIN_T = 1  # when
+D_LAST = 2  # denominator at the last accepted step
+CP_OLD = 3  # max(|x_i|, |v_i|) at the older checkpoint
+CP_NEW = 4  # ... at the newer checkpoint
+DIAG_ROWS = 5
+# info entries
+I_CP_OLD_T = 0
+I_CP_NEW_T = 1
+I_CP_SPACING = 2
+I_AGENT = 3
+I_EVIDENCE = 4
+I_T_PREVIOUS = 5  # time of the previous accepted step
+INFO_SIZE = 6
+# integrals rows
+IAE, ISE, ITAE, ENERGY = range(4)
+INTEGRAL_ROWS = 4
+
+# A denominator of the exact alpha-dot equation below this (in absolute value) at a stop means
+# alpha' ~ 1/denominator was running away: the stop is the singularity, not stiffness.
+SINGULAR_DENOMINATOR = 1e-3
+# Escape: the state grew by at least this factor since a checkpoint ...
+ESCAPE_GROWTH = 2.0
+# ... and its current logarithmic growth rate is this many times the average rate since then
+# (an exponential divergence has a ratio near 1; a finite-time escape 1/(T - t)^p a large one).
+ESCAPE_ACCELERATION = 10.0
+
+
+@njit(cache=True)
+def size_of(y, n, i):
+    """max(|x_i|, |v_i|) of agent i."""
+    return max(abs(y[i]), abs(y[n + i]))
+
+
+@njit(cache=True)
+def record_step(t_new, y_new, slot, mon):
+    """Fold the signals of a trial step that passed the error test (in ``mon``'s scratch) into
+    the extrema and return RUNNING; or return SINGULAR, folding nothing, when an agent's
+    alpha-dot denominator changed sign on a sloped actuator piece since the previous accepted
+    step (the step crossed alpha' = infinity and must not be accepted).
+    """
+    sig, track, envelope, peak, peak_t, sing_row, diag, info, integrand_rows, integrals, previous = mon
+    n = sig.shape[1]
+    if sing_row >= 0:
+        crossed = False
+        for i in range(n):
+            d = sig[sing_row, i]
+            prev = diag[D_LAST, i]
+            # A denominator of exactly 1 is a flat actuator piece (no loop through the actuator).
+            if d != 1.0 and prev != 1.0 and ((prev > 0.0 and d < 0.0) or (prev < 0.0 and d > 0.0)):
+                if not crossed or abs(prev) < abs(info[I_EVIDENCE]):
+                    info[I_AGENT] = i
+                    info[I_EVIDENCE] = prev
+                crossed = True
+        if crossed:
+            return SINGULAR
+        for i in range(n):
+            d = sig[sing_row, i]
+            if abs(d) < diag[D_MIN, i]:
+                diag[D_MIN, i] = abs(d)
+                diag[D_MIN_T, i] = t_new
+            diag[D_LAST, i] = d
+    for r in range(track.size):
+        row = track[r]
+        for i in range(n):
+            a = abs(sig[row, i])
+            if a > envelope[slot, r, i]:
+                envelope[slot, r, i] = a
+            if a > peak[r, i]:
+                peak[r, i] = a
+                peak_t[r, i] = t_new
+    if integrand_rows.size == 2:
+        half = 0.5 * (t_new - info[I_T_PREVIOUS])
+        t_old = info[I_T_PREVIOUS]
+        for i in range(n):
+            e_old = abs(previous[0, i])
+            e_new = abs(sig[integrand_rows[0], i])
+            u_old = previous[1, i]
+            u_new = sig[integrand_rows[1], i]
+            integrals[IAE, i] += half * (e_old + e_new)
+            integrals[ISE, i] += half * (e_old * e_old + e_new * e_new)
+            integrals[ITAE, i] += half * (t_old * e_old + t_new * e_new)
+            integrals[ENERGY, i] += half * (u_old * u_old + u_new * u_new)
+            previous[0, i] = e_new
+            previous[1, i] = u_new
+    info[I_T_PREVIOUS] = t_new
+    if t_new - info[I_CP_NEW_T] >= info[I_CP_SPACING]:
+        info[I_CP_OLD_T] = info[I_CP_NEW_T]
+        info[I_CP_NEW_T] = t_new
+        for i in range(n):
+            diag[CP_OLD, i] = diag[CP_NEW, i]
+            diag[CP_NEW, i] = size_of(y_new, n, i)
+    return RUNNING
+
+
+@njit(cache=True)
+def classify_failure(candidate, t, y, fy, mon):
+    """The status of a solve that stopped as ``candidate`` (DIVERGED or STEP_TOO_SMALL) at t.
+
+    ``y``, ``fy``: the last accepted state and its derivative; the scratch signals hold the last
+    trial step. SINGULAR when an agent's alpha-dot denominator is near zero there; ESCAPED when
+    an agent's size grew by ESCAPE_GROWTH since the older checkpoint and grows faster than
+    exponentially; otherwise the candidate. Sets info[I_AGENT] and info[I_EVIDENCE].
+    """
+    sig = mon[0]
+    sing_row = mon[5]
+    diag = mon[6]
+    info = mon[7]
+    n = sig.shape[1]
+    if sing_row >= 0:
+        best = np.inf
+        agent = -1
+        value = 0.0
+        for i in range(n):
+            for d in (sig[sing_row, i], diag[D_LAST, i]):
+                if abs(d) < best:
+                    best = abs(d)
+                    agent = i
+                    value = d
+        if best < SINGULAR_DENOMINATOR:
+            info[I_AGENT] = agent
+            info[I_EVIDENCE] = value
+            return SINGULAR
+    t_ref = info[I_CP_OLD_T]
+    best = 0.0
+    agent = -1
+    for i in range(n):
+        now = size_of(y, n, i)
+        ref = max(diag[CP_OLD, i], 1e-300)
+        if not (now >= ESCAPE_GROWTH * ref) or t <= t_ref:
+            continue
+        norm2 = y[i] * y[i] + y[n + i] * y[n + i]
+        rate = abs(y[i] * fy[i] + y[n + i] * fy[n + i]) / norm2
+        ratio = rate * (t - t_ref) / math.log(now / ref)
+        if ratio >= ESCAPE_ACCELERATION and ratio > best:
+            best = ratio
+            agent = i
+    if agent >= 0:
+        info[I_AGENT] = agent
+        info[I_EVIDENCE] = best
+        return ESCAPED
+    return candidate
