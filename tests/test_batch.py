@@ -30,7 +30,8 @@ def test_batch_stops_each_run_on_its_own():
     problem, controller = mascot.case1(), mascot.paper_controller()
     variations = [{}, {"controller.nussbaum": mascot.nussbaum("kappa2sin")}]
     batch = simulate_batch(problem, controller, variations, t1=2.0)
-    assert [row["status"] for row in batch.rows] == ["success", "step_too_small"]
+    assert [row["status"] for row in batch.rows] == ["success", "escaped"]
+    assert [row["failing_agent"] for row in batch.rows] == [0, 4]
     assert batch.rows[1]["t_final"] < 0.5
 
 

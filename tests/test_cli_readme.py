@@ -93,3 +93,38 @@ def test_run_of_a_missing_scenario_file_says_so(capsys):
 def test_help_is_available_from_the_entry_point():
     out = subprocess.run([sys.executable, "-m", "mascot.cli", "--help"], capture_output=True, text=True, check=True)
     assert "reproduce" in out.stdout and "run" in out.stdout
+
+
+def test_output_folders_are_checked_before_anything_is_computed(tmp_path, capsys):
+    a_file = tmp_path / "file.txt"
+    a_file.write_text("not a folder")
+    for argv in (
+        ["run", "case1", "--t1", "1", "--out", str(a_file)],
+        ["run", "case1", "--t1", "1", "--out", str(a_file / "below")],
+        ["compare", "--case", "case1", "--t1", "1", "--out", str(a_file)],
+        ["reproduce", "--out", str(a_file)],
+        ["sweep", "directions-case1", "--out", str(a_file)],
+    ):
+        assert main([*argv, "--no-progress"]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("mascot: error: --out: ") and "is a file" in err and err.count("\n") == 1, err
+    assert main(["init", str(tmp_path / "missing" / "mine")]) == 2
+    assert "not an existing folder" in capsys.readouterr().err
+
+
+def test_a_reused_output_folder_keeps_no_figure_of_the_earlier_run(tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "fig99_old.png").write_bytes(b"old")
+    (out / "notes.txt").write_text("mine")
+    assert main(["run", "case1", "--t1", "1", "--out", str(out), "--no-progress"]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert "fig99_old.png" not in names and "notes.txt" in names and "fig03_x.png" in names
+
+
+def test_report_of_a_file_that_is_not_a_sweep_table_says_so(tmp_path, capsys):
+    garbage = tmp_path / "runs.parquet"
+    garbage.write_bytes(b"PAR1 garbage")
+    assert main(["report", str(garbage)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"mascot: error: {garbage}: not a readable Parquet table") and err.count("\n") == 1

@@ -118,6 +118,61 @@ def test_bad_sweep_files_get_one_line_naming_the_key(text, message):
     assert text.startswith("s.toml: ") and message in text and "\n" not in text
 
 
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ('base = "case1"\nverify = "some"', 'verify: expected false, "all" or a number'),
+        ('base = "case1"\nverify = 0', "verify: must be >= 1"),
+        ('base = "case1"\nverify = 2\nverify_factor = 0.5', "verify_factor: must be > 1"),
+    ],
+)
+def test_bad_verify_settings_are_refused(text, message):
+    with pytest.raises(SweepError, match=message):
+        loads_sweep(text, source="s.toml")
+
+
+def test_verify_picks_all_runs_or_a_seeded_sample():
+    assert builtin_sweep("directions-case1").verified_runs == frozenset(range(256))
+    sample = loads_sweep(SMALL.replace("t1 = 1.0", "t1 = 1.0\nverify = 5\nverify_seed = 3"))
+    again = loads_sweep(SMALL.replace("t1 = 1.0", "t1 = 1.0\nverify = 5\nverify_seed = 3"))
+    other = loads_sweep(SMALL.replace("t1 = 1.0", "t1 = 1.0\nverify = 5\nverify_seed = 4"))
+    assert len(sample.verified_runs) == 5 and sample.verified_runs == again.verified_runs
+    assert sample.verified_runs != other.verified_runs
+    assert loads_sweep(SMALL).verified_runs == frozenset()
+
+
+def test_outcome_classes():
+    from mascot.analysis.studies import outcome_of, verification_columns
+
+    assert outcome_of("success", 0.01) == "tracked"
+    assert outcome_of("success", 0.2) == "bounded"
+    assert outcome_of("success", float("nan")) == "bounded"
+    assert outcome_of("escaped", float("nan")) == "escaped"
+    assert outcome_of("singular", float("nan")) == "singular"
+    assert outcome_of("max_steps", 0.01) == "inconclusive"
+    row = {"status": "success", "max_abs_dx_after_10s": 0.04}
+    same = verification_columns(row, {"status": "success", "max_abs_dx_after_10s": 0.041})
+    assert same["converged"] and same["outcome"] == "tracked"
+    moved = verification_columns(row, {"status": "success", "max_abs_dx_after_10s": 0.06})
+    assert not moved["converged"] and moved["outcome"] == "inconclusive" and moved["reference_outcome"] == "bounded"
+
+
+def test_a_verified_sweep_has_converged_and_outcome_columns(tmp_path):
+    text = SMALL.replace("t1 = 1.0", "t1 = 1.0\nverify = 6\nverify_seed = 1")
+    out = tmp_path / "verified"
+    outcome = run_sweep(loads_sweep(text), out, workers=2, progress=False)
+    assert outcome.complete
+    frame = read_table(out)
+    assert int(frame["verified"].sum()) == 6
+    checked = frame[frame["verified"]]
+    assert checked["converged"].notna().all() and checked["reference_status"].notna().all()
+    assert frame.loc[~frame["verified"], "converged"].isna().all()
+    # A run whose class the reference does not confirm is inconclusive, whatever its own class.
+    assert (checked.loc[~checked["converged"].astype(bool), "outcome"] == "inconclusive").all()
+    text = write_report(out, out / "report").read_text()
+    assert "Verified: 6 runs re-run with rtol and atol divided by 100" in text
+
+
 def test_a_relative_base_is_read_next_to_the_sweep_file(tmp_path):
     scenario = tmp_path / "mine.toml"
     from mascot.scenario import builtin_scenario
@@ -145,7 +200,10 @@ def test_table_has_one_row_per_run_in_order_with_every_metric(small_reference):
     assert frame["pattern"].iloc[0] == "++++/++++" and frame["n_negative"].max() == 4
     for column in ("status", "t_final", "steps", "iae", "peak_abs_u", "controller.rho1"):
         assert column in frame
-    assert set(frame["status"]) <= {"success", "step_too_small", "max_steps", "diverged"}
+    assert set(frame["status"]) <= {"success", "escaped", "singular", "step_too_small", "max_steps", "diverged"}
+    assert set(frame["outcome"]) <= {"tracked", "bounded", "escaped", "singular", "inconclusive"}
+    assert not frame["verified"].any() and frame["converged"].isna().all()
+    assert set(frame["failing_agent"]) <= {0, 1, 2, 3, 4}
     assert frame.attrs["sweep"]["n_agents"] == 4 and frame.attrs["sweep"]["runs"] == 16
 
 
@@ -219,12 +277,54 @@ def test_a_sweep_stopped_by_a_signal_resumes_to_the_uninterrupted_table(tmp_path
     pd.testing.assert_frame_equal(read_table(out), reference)
 
 
+def test_a_sigkilled_sweep_leaves_no_process_and_resumes_to_the_uninterrupted_table(tmp_path, interrupted_reference):
+    psutil = pytest.importorskip("psutil")
+    spec, reference = interrupted_reference
+    out = tmp_path / "sweep"
+    command = [sys.executable, "-m", "mascot.cli", "sweep", str(spec), "--out", str(out), "--no-progress"]
+    command += ["--workers", "2"]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    parts = out / "parts"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (parts.exists() and any(parts.glob("part-*.parquet"))):
+        time.sleep(0.05)
+    family = psutil.Process(process.pid).children(recursive=True)
+    assert len(family) >= 2, "the workers (and the resource tracker) should be running"
+    process.kill()
+    process.wait(timeout=10)
+    time.sleep(5.0)
+    alive = [p for p in family if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
+    assert not alive, [p.cmdline()[:3] for p in alive]
+    resumed = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    pd.testing.assert_frame_equal(read_table(out), reference)
+
+
+def test_a_part_copied_over_another_is_detected_and_computed_again(tmp_path, small_reference):
+    out = tmp_path / "sweep"
+    sweep = loads_sweep(SMALL)
+    run_sweep(sweep, out, workers=2, progress=False)
+    parts = out / "parts"
+    (parts / "part-00002.parquet").write_bytes((parts / "part-00001.parquet").read_bytes())
+    (out / TABLE).unlink()
+    again = run_sweep(sweep, out, workers=1, progress=False)
+    assert again.computed == 3
+    pd.testing.assert_frame_equal(read_table(out), small_reference)
+    # A part of another sweep (the manifest removed, the folder reused) is computed again too.
+    other = loads_sweep(SMALL.replace("t1 = 1.0", "t1 = 0.5"))
+    (out / "manifest.json").unlink()
+    (out / TABLE).unlink()
+    outcome = run_sweep(other, out, workers=2, progress=False)
+    assert outcome.computed == 16
+    assert read_table(out).attrs["sweep"]["fingerprint"] == other.fingerprint
+
+
 # ------------------------------------------------------------------------------ reports, CLI
 def test_report_of_a_direction_study_has_the_heat_map_and_the_summary(tmp_path, small_reference):
     study = write_report(small_reference, tmp_path / "report")
     text = study.read_text()
     assert "## By number of negative control directions" in text
-    assert "Status:" in text and "sign_patterns.png" in text
+    assert "Outcomes: tracked" in text and "(sum 16)" in text and "sign_patterns.png" in text
     assert (tmp_path / "report" / "sign_patterns.png").stat().st_size > 10_000
     assert (tmp_path / "report" / "metric_distributions.png").exists()
 

@@ -180,3 +180,37 @@ def test_verify_compares_with_a_tighter_run():
     assert v.digits("peak_abs_u") >= 1
     with pytest.raises(ValueError, match="verify_factor"):
         mascot.simulate(mascot.case1(), mascot.paper_controller(), t1=1.0, verify=True, verify_factor=0.5)
+
+
+def _printed_unit(text: str) -> float:
+    """One unit in the last significant digit of a printed number."""
+    from decimal import Decimal
+
+    return float(Decimal(1).scaleb(Decimal(text).as_tuple().exponent))
+
+
+def test_reproduce_prints_case2_numbers_that_a_tighter_run_confirms(tmp_path):
+    from mascot.cli import REPRODUCE_ATOL, REPRODUCE_RTOL, run_scenario, with_overrides
+    from mascot.scenario import builtin_scenario
+
+    scenario = with_overrides(builtin_scenario("case2"), solver__rtol=REPRODUCE_RTOL, solver__atol=REPRODUCE_ATOL)
+    report = run_scenario(scenario, tmp_path, progress=False, verify=True)
+    assert report["verification"]["converged"], report["verification"]
+    lines = (tmp_path / "summary.md").read_text().splitlines()
+    header = next(line for line in lines if line.startswith("| agent |"))
+    worst = next(line for line in lines if line.startswith("| worst |"))
+    names = [c.strip() for c in header.strip("|").split("|")][1:]
+    printed = dict(zip(names, [c.strip() for c in worst.strip("|").split("|")][1:], strict=True))
+    tight = mascot.SolverOptions(rtol=REPRODUCE_RTOL / 100, atol=REPRODUCE_ATOL / 100)
+    reference = tracking_metrics(
+        mascot.simulate(scenario.problem, scenario.controller, t1=30.0, saveat=scenario.saveat, solver=tight)
+    )["overall"]
+    checked = 0
+    for name, text in printed.items():
+        if name.endswith("_on_grid"):
+            continue
+        assert not text.startswith("~"), (name, text)
+        assert abs(float(text) - reference[name]) <= _printed_unit(text), (name, text, reference[name])
+        checked += 1
+    assert checked >= 10
+    assert "Verified by a run at rtol 1e-10" in "\n".join(lines)

@@ -13,7 +13,7 @@ from pathlib import Path
 import tomli_w
 
 from . import __version__
-from .analysis import comparison_markdown, comparison_rows, theory_summary, tracking_metrics
+from .analysis import comparison_markdown, comparison_rows, describe_metric, theory_summary, tracking_metrics
 from .cases import CASES, SCHEME_LABELS, SCHEMES
 from .control.scheme1 import ALPHA_DOT_MODES, Scheme1
 from .control.scheme2 import RECONSTRUCTION_NOTE
@@ -32,6 +32,10 @@ LABELS = {
 # Case 2's output is the ship's heading and its derivative the yaw rate.
 UNITS = {"case1": None, "case2": {"x": "rad", "dx": "rad", "v": "rad/s", "alpha": "rad/s"}}
 DEFAULT_SCHEMES = ("scheme1", "scheme2", "fixed+", "fixed-")
+# ``mascot reproduce`` runs the two cases at these tolerances: at rtol 1e-6 Case 2's control energy
+# changes by 3.5 % when the tolerances are divided by 100; here every printed metric holds.
+REPRODUCE_RTOL = 1e-8
+REPRODUCE_ATOL = 1e-11
 # Each compared run stops after this many steps, so a scheme that stiffens ends with a status.
 COMPARISON_MAX_STEPS = 300_000
 
@@ -50,11 +54,19 @@ def with_overrides(scenario: Scenario, *, allow_python: bool = False, **changes)
     )
 
 
-def run_scenario(scenario: Scenario, out: Path, *, formats: tuple[str, ...] = ("png",), progress: bool = True) -> dict:
+def run_scenario(
+    scenario: Scenario,
+    out: Path,
+    *,
+    formats: tuple[str, ...] = ("png",),
+    progress: bool = True,
+    verify: bool = False,
+) -> dict:
     """Simulate a scenario and write figures, metrics.json, results.nc and summary.md.
 
     The results record the resolved scenario (``scenario_toml``) and the mascot version, so
-    ``mascot run --from-result out/results.nc`` repeats the run.
+    ``mascot run --from-result out/results.nc`` repeats the run. With ``verify`` the run is
+    repeated at rtol and atol / 100, and the tables show the digits that this confirms.
     """
     problem, controller = scenario.problem, scenario.controller
     metadata = {"scenario_toml": scenario.to_toml(), "mascot_version": __version__}
@@ -67,6 +79,7 @@ def run_scenario(scenario: Scenario, out: Path, *, formats: tuple[str, ...] = ("
         solver=scenario.solver,
         progress=progress,
         metadata=metadata,
+        verify=verify,
     )
     out.mkdir(parents=True, exist_ok=True)
     name = scenario.name
@@ -87,6 +100,8 @@ def run_scenario(scenario: Scenario, out: Path, *, formats: tuple[str, ...] = ("
         "metrics": tracking_metrics(result),
         "theory": theory_summary(problem.graph, controller) if isinstance(controller, Scheme1) else None,
         "solver_stats": result.stats,
+        "solver": {"method": scenario.solver.method, "rtol": scenario.solver.rtol, "atol": scenario.solver.atol},
+        "verification": None if result.verification is None else result.verification.to_dict(),
         "figures": [p.name for p in figures],
     }
     (out / "metrics.json").write_text(json.dumps(report, indent=2) + "\n")
@@ -120,12 +135,13 @@ def run_comparison(
     solver: SolverOptions | None = None,
     formats: tuple[str, ...] = ("png",),
     progress: bool = True,
+    verify: bool = False,
 ) -> dict:
     """Run every scheme on one case; write the comparison figures, comparison.json/.md, results."""
     problem = CASES[case]()
     results = {}
     for name in schemes:
-        results[name] = simulate(problem, SCHEMES[name](), t1=t1, solver=solver, progress=progress)
+        results[name] = simulate(problem, SCHEMES[name](), t1=t1, solver=solver, progress=progress, verify=verify)
     out.mkdir(parents=True, exist_ok=True)
     note = RECONSTRUCTION_NOTE if "scheme2" in schemes else ""
     figures = comparison_figures(
@@ -136,7 +152,13 @@ def run_comparison(
         "case": case,
         "schemes": list(schemes),
         "runs": {
-            name: {"status": r.status, "message": r.message, "t_final": float(r.t[-1]), "stats": r.stats}
+            name: {
+                "status": r.status,
+                "message": r.message,
+                "t_final": r.stats["t_final"],
+                "stats": r.stats,
+                "verification": None if r.verification is None else r.verification.to_dict(),
+            }
             for name, r in results.items()
         },
         "rows": rows,
@@ -145,7 +167,11 @@ def run_comparison(
     }
     (out / "comparison.json").write_text(json.dumps(report, indent=2) + "\n")
     text = comparison_markdown(rows, title=f"Comparison on {LABELS.get(case, case)}")
-    runs = "\n".join(f"- {SCHEME_LABELS.get(n, n)}: **{r.status}** ({r.message})" for n, r in results.items())
+    runs = "\n".join(
+        f"- {SCHEME_LABELS.get(n, n)}: **{r.status}** ({r.message})"
+        + ("" if r.verification is None else f"; {r.verification.summary()}")
+        for n, r in results.items()
+    )
     text += "\n" + runs + "\n" + (f"\n{note}\n" if note else "")
     (out / "comparison.md").write_text(text)
     for name, result in results.items():
@@ -158,18 +184,42 @@ def summary_markdown(report: dict) -> str:
     m = report["metrics"]
     keys = list(m["overall"])
     mode = f", alpha-dot {report['alpha_dot']}" if report.get("alpha_dot") else ""
+    solver = report.get("solver")
+    tolerances = f" (rtol {solver['rtol']:g}, atol {solver['atol']:g})" if solver else ""
+    check = report.get("verification")
     lines = [
         f"# {LABELS.get(report['case'], report['case'])}{mode}",
         "",
         f"Status: **{report['status']}** ({report['message']}); "
-        f"{report['solver_stats']['steps']} steps, solve {report['solver_stats']['solve_time_s']:.3f} s.",
+        f"{report['solver_stats']['steps']} steps{tolerances}, solve {report['solver_stats']['solve_time_s']:.3f} s.",
         "",
+    ]
+    if check:
+        verdict = "confirmed" if check["converged"] else "**NOT confirmed** (unconverged)"
+        lines += [
+            f"Verified by a run at rtol {check['rtol']:g}, atol {check['atol']:g} "
+            f"(status {check['reference_status']}): {verdict}. Each value is printed to the significant digits "
+            "that run confirms (a relative change below 5e-4 confirms 3 digits); `~` marks a value that it "
+            "does not confirm to one digit.",
+            "",
+        ]
+    lines += [
         "| agent | " + " | ".join(keys) + " |",
         "|---" * (len(keys) + 1) + "|",
     ]
+
+    def cell(value: float, name: str, agent: int | None) -> str:
+        if not check or name not in check["digits"]:
+            return f"{value:.4g}"
+        digits = check["digits"][name] if agent is None else check["agent_digits"].get(name, [4] * (agent + 1))[agent]
+        if digits < 1:
+            return f"~{value:.1g}"
+        return f"{value:.{min(digits, 6)}g}"
+
     for i, row in enumerate(m["agents"]):
-        lines.append(f"| {i + 1} | " + " | ".join(f"{row[k]:.4g}" for k in keys) + " |")
-    lines.append("| worst | " + " | ".join(f"{m['overall'][k]:.4g}" for k in keys) + " |")
+        lines.append(f"| {i + 1} | " + " | ".join(cell(row[k], k, i) for k in keys) + " |")
+    lines.append("| worst | " + " | ".join(cell(m["overall"][k], k, None) for k in keys) + " |")
+    lines += ["", "Metrics: " + "; ".join(f"`{k}`: {describe_metric(k)}" for k in keys) + "."]
     th = report.get("theory")
     if th:
         lines += [
@@ -197,6 +247,18 @@ def _schemes(text: str) -> tuple[str, ...]:
         if name not in SCHEMES:
             raise argparse.ArgumentTypeError(f"unknown scheme {name!r}; choose from {', '.join(SCHEMES)}")
     return names
+
+
+def _verify_choice(text: str):
+    if text in ("all", "none"):
+        return text
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected all, none or a number of runs, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a number of runs >= 1, got {text!r}")
+    return value
 
 
 def _positive_float(text: str) -> float:
@@ -230,6 +292,12 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("--rtol", type=_positive_float, default=None, help="relative tolerance (1e-6)")
     common.add_argument("--atol", type=_positive_float, default=None, help="absolute tolerance (1e-9)")
     common.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    verify = argparse.ArgumentParser(add_help=False)
+    verify.add_argument(
+        "--verify",
+        action="store_true",
+        help="repeat every run at rtol and atol / 100 and print only the digits that it confirms",
+    )
 
     rep = sub.add_parser(
         "reproduce",
@@ -242,12 +310,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("--out", type=Path, required=True, help="output folder")
     rep.add_argument(
-        "--skip-directions", action="store_true", help="leave out the 256-run direction study (about 1 minute)"
+        "--skip-directions", action="store_true", help="leave out the 256-run direction study (about 4 minutes)"
+    )
+    rep.add_argument(
+        "--no-verify",
+        action="store_true",
+        help="do not repeat the two cases at rtol and atol / 100 (by default they are, and the tables "
+        "print only the digits that the tighter runs confirm)",
     )
 
     run = sub.add_parser(
         "run",
-        parents=[common],
+        parents=[common, verify],
         help="run a built-in case or a scenario file",
         description="Run a built-in case (case1, case2) or a scenario file (TOML, see `mascot init`) and write "
         "its figures, metrics.json, results.nc (which records the resolved scenario) and summary.md. "
@@ -273,7 +347,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     cmp_ = sub.add_parser(
         "compare",
-        parents=[common],
+        parents=[common, verify],
         help="compare schemes on one case (the paper's Figures 17-18)",
         description="Run several schemes on the same case and write fig17_x, fig18_v, comparison_dx and "
         "comparison_u figures, comparison.json and comparison.md (one row per scheme and agent), and "
@@ -311,6 +385,14 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--formats", type=_formats, default=("png",), help="figure formats of the report")
     sweep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     sweep.add_argument(
+        "--verify",
+        type=_verify_choice,
+        default=None,
+        metavar="all|none|N",
+        help="re-run every run (all), none, or a seeded sample of N runs at rtol and atol / 100; a run whose "
+        "outcome class changes is inconclusive (overrides the sweep file's verify)",
+    )
+    sweep.add_argument(
         "--allow-python",
         action="store_true",
         help="allow Python hooks in the base scenario (they run code from outside the file)",
@@ -328,18 +410,46 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+# What ``run``, ``compare`` and ``reproduce`` write into a folder: removed before a new run writes
+# there, so that no figure of an earlier run is left beside the new ones.
+OUTPUT_PATTERNS = ("fig*.png", "fig*.pdf", "fig*.svg", "comparison*.png", "comparison*.pdf", "comparison*.svg",
+                   "metrics.json", "results*.nc", "summary.md", "comparison.json", "comparison.md")  # fmt: skip
+
+
+class OutputError(ScenarioError):
+    """An output folder that cannot be used."""
+
+
+def prepare_output(out: Path, subfolders: tuple[str, ...] = ("",)) -> None:
+    """Create ``out`` (and ``subfolders``) before anything is computed; remove an earlier run's outputs.
+
+    Raises ``OutputError`` when ``out`` or a folder above it is a file, or it cannot be created.
+    """
+    for sub in subfolders:
+        folder = out / sub if sub else out
+        for parent in (folder, *folder.parents):
+            if parent.exists() and not parent.is_dir():
+                raise OutputError(f"--out: {parent} is a file, not a folder")
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise OutputError(f"--out: cannot create {folder}: {exc.strerror or exc}") from None
+        for pattern in OUTPUT_PATTERNS:
+            for stale in folder.glob(pattern):
+                if stale.is_file():
+                    stale.unlink()
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command == "init":
         return write_template(args.name, force=args.force)
-    if args.command in ("sweep", "report"):
-        try:
-            return run_study(args) if args.command == "sweep" else _report(args)
-        except ScenarioError as exc:
-            print(f"mascot: error: {exc}", file=sys.stderr)
-            return 2
     try:
+        if args.command in ("sweep", "report"):
+            if getattr(args, "out", None) is not None and args.out.exists() and not args.out.is_dir():
+                raise OutputError(f"--out: {args.out} is a file, not a folder")
+            return run_study(args) if args.command == "sweep" else _report(args)
         return _dispatch(args, parser)
     except ScenarioError as exc:
         print(f"mascot: error: {exc}", file=sys.stderr)
@@ -356,6 +466,14 @@ def run_direction_study(out: Path, *, formats: tuple[str, ...] = ("png",), progr
     return outcome
 
 
+def with_verification(spec, verify):
+    """The sweep with its ``verify`` setting replaced ("all", "none" or a sample size)."""
+    import dataclasses
+
+    settings = {**spec.settings, "verify": False if verify == "none" else verify}
+    return dataclasses.replace(spec, settings=settings)
+
+
 def run_study(args) -> int:
     """``mascot sweep``: run or resume a sweep, then write its report."""
     from .studies import builtin_sweep, load_sweep, run_sweep, write_report
@@ -367,6 +485,8 @@ def run_study(args) -> int:
         spec = builtin_sweep(args.spec)
     else:
         spec = load_sweep(args.spec, allow_python=args.allow_python)
+    if args.verify is not None:
+        spec = with_verification(spec, args.verify)
     where = f"Dask ({args.dask})" if args.dask else "worker processes"
     print(f"sweep {spec.name}: {spec.runs} runs in chunks of {spec.chunk_size}, on {where}", flush=True)
     outcome = run_sweep(spec, args.out, workers=args.workers, dask=args.dask, progress=not args.no_progress)
@@ -389,8 +509,9 @@ def run_study(args) -> int:
 def _report(args) -> int:
     from .studies import write_report
 
+    default = (args.folder if args.folder.is_dir() else args.folder.parent) / "report"
     try:
-        path = write_report(args.folder, args.out or args.folder / "report", formats=args.formats)
+        path = write_report(args.folder, args.out or default, formats=args.formats)
     except FileNotFoundError as exc:
         print(f"mascot: error: {exc}", file=sys.stderr)
         return 2
@@ -404,6 +525,10 @@ def write_template(name: str, *, force: bool = False) -> int:
     path = Path(name if name.endswith(".toml") else f"{name}.toml")
     if path.exists() and not force:
         print(f"mascot: error: {path} exists; pass --force to overwrite it", file=sys.stderr)
+        return 2
+    if path.is_dir() or not path.parent.is_dir():
+        where = "is a folder" if path.is_dir() else f"lies in {path.parent}, which is not an existing folder"
+        print(f"mascot: error: {path} {where}", file=sys.stderr)
         return 2
     path.write_text(resources.files("mascot.scenarios").joinpath("template.toml").read_text())
     print(f"wrote {path}; run it with: mascot run {path} --out out/{path.stem}")
@@ -428,6 +553,7 @@ def _dispatch(args, parser) -> int:
     if args.command == "compare":
         if args.max_steps < 1:
             parser.error("--max-steps: expected a positive integer")
+        prepare_output(args.out)
         capped = _capped_solver(args, args.max_steps)
         report = run_comparison(
             args.case,
@@ -437,6 +563,7 @@ def _dispatch(args, parser) -> int:
             solver=capped,
             formats=args.formats,
             progress=progress,
+            verify=args.verify,
         )
         print((args.out / "comparison.md").read_text())
         print(f"wrote {args.out}")
@@ -451,16 +578,25 @@ def _dispatch(args, parser) -> int:
         else:
             scenario = load_scenario(args.scenario, allow_python=args.allow_python)
         scenario = with_overrides(scenario, allow_python=args.allow_python, simulation__t1=args.t1, **overrides)
-        report = run_scenario(scenario, args.out, formats=args.formats, progress=progress)
+        prepare_output(args.out)
+        report = run_scenario(scenario, args.out, formats=args.formats, progress=progress, verify=args.verify)
         print(summary_markdown(report))
         print(f"wrote {args.out}")
         return 0 if report["status"] == "success" else 2
+    prepare_output(args.out, ("", "case1", "case2", "comparison"))
+    # The cases at tolerances where their printed numbers hold (verified at / 100 by default).
+    case_overrides = {
+        **overrides,
+        "solver__rtol": args.rtol or REPRODUCE_RTOL,
+        "solver__atol": args.atol or REPRODUCE_ATOL,
+    }
     reports = [
         run_scenario(
-            with_overrides(builtin_scenario(case), **overrides),
+            with_overrides(builtin_scenario(case), **case_overrides),
             args.out / case,
             formats=args.formats,
             progress=progress,
+            verify=not args.no_verify,
         )
         for case in ("case1", "case2")
     ]

@@ -2,7 +2,9 @@
 
 from .comparison import comparison_markdown, comparison_rows
 from .metrics import (
+    METRIC_DESCRIPTIONS,
     control_energy,
+    describe_metric,
     iae,
     ise,
     itae,
@@ -15,9 +17,11 @@ from .metrics import (
 from .theory import h_spectrum, lambda_max_h_inv, lambda_min_h, sigma, theory_summary, ultimate_bound
 
 __all__ = [
+    "METRIC_DESCRIPTIONS",
     "comparison_markdown",
     "comparison_rows",
     "control_energy",
+    "describe_metric",
     "h_spectrum",
     "iae",
     "ise",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from ..simulation.result import SimulationResult
-from .metrics import tracking_metrics
+from .metrics import describe_metric, tracking_metrics
 
 __all__ = ["comparison_rows", "comparison_markdown"]
 
@@ -64,4 +64,8 @@ def comparison_markdown(rows: list, *, title: str = "Comparison") -> str:
     lines = [f"# {title}", "", "| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
     for row in rows:
         lines.append("| " + " | ".join(_fmt(row.get(c, float("nan"))) for c in head) + " |")
+    lines += [
+        "",
+        "`t_final`: where the solve stopped (s); " + "; ".join(f"`{c}`: {describe_metric(c)}" for c in columns),
+    ]
     return "\n".join(lines) + "\n"

@@ -291,4 +291,5 @@ def tracking_metrics(result: SimulationResult, *, t_settle: float = 10.0, band: 
             per_agent[f"peak_abs_{name}"] = peak_abs(result, name=name)
     agents = [{k: float(v[i]) for k, v in per_agent.items()} for i in range(result.n_agents)]
     overall = {k: float(np.nanmax(v)) if np.any(np.isfinite(v)) else float("nan") for k, v in per_agent.items()}
-    return {"status": result.status, "t_final": float(result.t[-1]), "agents": agents, "overall": overall}
+    t_final = float(result.stats.get("t_final", result.t[-1] if result.t.size else float("nan")))
+    return {"status": result.status, "t_final": t_final, "agents": agents, "overall": overall}

@@ -1,8 +1,17 @@
-"""Summaries of a sweep table (one row per run): success per sign pattern, per group, per grid point.
+"""Summaries of a sweep table (one row per run): outcomes per sign pattern, per group, per grid point.
 
 A run *tracks* when it reached the end of the horizon and its worst agent's tracking error stays
-within ``band`` after ``t_settle`` (the ``max_abs_dx_after_10s`` column; for horizons of 10 s or
-less, where that column is empty, the RMS error over the last third of the run).
+within ``band`` after ``t_settle`` (the ``max_abs_dx_after_10s`` column, over every accepted
+solver step; for horizons of 10 s or less, where that column is empty, the RMS error over the
+last third of the run). Every run falls in one outcome class:
+
+- ``tracked``: reached the end and tracks;
+- ``bounded``: reached the end without tracking;
+- ``escaped``: a follower's state ran away in finite time;
+- ``singular``: an exact alpha-dot denominator (eq. (39)) reached zero;
+- ``diverged``, ``step_too_small``, ``non_finite``: the other named failures;
+- ``inconclusive``: stopped at the step cap, or verified and the reference run (tolerances
+  divided by ``verify_factor``) fell in another class.
 """
 
 from __future__ import annotations
@@ -10,9 +19,66 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-__all__ = ["error_column", "tracks", "group_summary", "pattern_grid", "study_markdown", "TRACK_BAND"]
+__all__ = [
+    "error_column",
+    "tracks",
+    "outcomes",
+    "outcome_of",
+    "verification_columns",
+    "group_summary",
+    "pattern_grid",
+    "study_markdown",
+    "TRACK_BAND",
+    "OUTCOMES",
+]
 
 TRACK_BAND = 0.05
+OUTCOMES = ("tracked", "bounded", "escaped", "singular", "diverged", "step_too_small", "non_finite", "inconclusive")
+# Shown in every table even when empty; the others only when some run has them.
+MAIN_OUTCOMES = ("tracked", "bounded", "escaped", "singular", "inconclusive")
+
+
+def _row_error(row: dict) -> float:
+    value = row.get("max_abs_dx_after_10s", float("nan"))
+    if value is None or not np.isfinite(value):
+        value = row.get("rms_dx_last_third", float("nan"))
+    return float("nan") if value is None else float(value)
+
+
+def outcome_of(status: str, error: float, band: float = TRACK_BAND) -> str:
+    """The outcome class of one run from its status and worst-agent tracking error."""
+    if status == "success":
+        return "tracked" if np.isfinite(error) and error <= band else "bounded"
+    if status == "max_steps":
+        return "inconclusive"
+    return status if status in OUTCOMES else "inconclusive"
+
+
+def verification_columns(row: dict, reference: dict | None, band: float = TRACK_BAND) -> dict:
+    """The table columns of one run's verification: its class, the reference's, ``converged``."""
+    outcome = outcome_of(row["status"], _row_error(row), band)
+    if reference is None:
+        return {"outcome": outcome, "verified": False, "reference_status": None, "reference_outcome": None,
+                "reference_error": float("nan"), "converged": None}  # fmt: skip
+    ref_outcome = outcome_of(reference["status"], _row_error(reference), band)
+    converged = ref_outcome == outcome
+    return {
+        "outcome": outcome if converged else "inconclusive",
+        "verified": True,
+        "reference_status": reference["status"],
+        "reference_outcome": ref_outcome,
+        "reference_error": _row_error(reference),
+        "converged": converged,
+    }
+
+
+def outcomes(frame: pd.DataFrame, band: float = TRACK_BAND) -> pd.Series:
+    """The outcome class of every run (the ``outcome`` column when the table has one)."""
+    if "outcome" in frame:
+        return frame["outcome"].astype(str)
+    err = frame[error_column(frame)].to_numpy(float)
+    values = [outcome_of(s, e, band) for s, e in zip(frame["status"].to_numpy(str), err, strict=True)]
+    return pd.Series(values, index=frame.index, name="outcome")
 
 
 def error_column(frame: pd.DataFrame) -> str:
@@ -23,19 +89,20 @@ def error_column(frame: pd.DataFrame) -> str:
 
 
 def tracks(frame: pd.DataFrame, band: float = TRACK_BAND) -> pd.Series:
-    """True for the runs that finished and keep the worst tracking error within ``band``."""
-    error = frame[error_column(frame)].to_numpy(float)
-    ok = (frame["status"].to_numpy(str) == "success") & np.isfinite(error) & (error <= band)
-    return pd.Series(ok, index=frame.index, name="tracks")
+    """True for the runs of outcome ``tracked`` (finished, worst tracking error within ``band``)."""
+    return pd.Series((outcomes(frame, band) == "tracked").to_numpy(), index=frame.index, name="tracks")
 
 
 def group_summary(frame: pd.DataFrame, by: str | list[str], band: float = TRACK_BAND) -> pd.DataFrame:
-    """Per group: runs, finished, tracking runs and rate, median and worst error of the finished runs."""
+    """Per group: runs, finished, tracking runs and rate, runs per outcome class, median and
+    worst error of the finished runs."""
     err = error_column(frame)
+    classes = outcomes(frame, band)
     work = frame.assign(
-        tracks=tracks(frame, band),
+        tracks=classes == "tracked",
         finished=frame["status"] == "success",
         error=frame[err].where(frame["status"] == "success"),
+        **{f"n_{name}": classes == name for name in OUTCOMES},
     )
     grouped = work.groupby(by, sort=True)
     out = pd.DataFrame(
@@ -43,6 +110,7 @@ def group_summary(frame: pd.DataFrame, by: str | list[str], band: float = TRACK_
             "runs": grouped.size(),
             "finished": grouped["finished"].sum(),
             "tracking": grouped["tracks"].sum(),
+            **{name: grouped[f"n_{name}"].sum() for name in OUTCOMES},
             "median_error": grouped["error"].median(),
             "worst_error": grouped["error"].max(),
         }
@@ -71,15 +139,16 @@ def _sign_order(signs: str) -> tuple:
     return tuple(0 if s == "+" else 1 for s in signs)
 
 
-def _table(frame: pd.DataFrame, index_name: str) -> str:
+def _table(frame: pd.DataFrame, index_name: str, shown: list[str]) -> str:
     lines = [
-        f"| {index_name} | runs | finished | tracking | tracking rate | median error | worst error |",
-        "|---|---|---|---|---|---|---|",
+        f"| {index_name} | runs | " + " | ".join(shown) + " | tracking rate | median error | worst error |",
+        "|---|---|" + "---|" * len(shown) + "---|---|---|",
     ]
     for key, row in frame.iterrows():
         label = ", ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in np.atleast_1d(key))
+        counts = " | ".join(f"{row[k]:.0f}" for k in shown)
         lines.append(
-            f"| {label} | {row['runs']:.0f} | {row['finished']:.0f} | {row['tracking']:.0f} | "
+            f"| {label} | {row['runs']:.0f} | {counts} | "
             f"{row['tracking_rate']:.0%} | {row['median_error']:.3g} | {row['worst_error']:.3g} |"
         )
     return "\n".join(lines)
@@ -87,23 +156,44 @@ def _table(frame: pd.DataFrame, index_name: str) -> str:
 
 def study_markdown(frame: pd.DataFrame, meta: dict, figures: list[str], band: float = TRACK_BAND) -> str:
     """The study's summary: status counts, tracking per group, the failing patterns, the figures."""
+    from .metrics import describe_metric
+
     err = error_column(frame)
-    ok = tracks(frame, band)
+    classes = outcomes(frame, band)
+    class_counts = classes.value_counts()
     counts = frame["status"].value_counts().sort_index()
+    shown = [k for k in OUTCOMES if k in MAIN_OUTCOMES or class_counts.get(k, 0) > 0]
     lines = [
         f"# Study: {meta.get('name', 'sweep')}",
         "",
         f"{len(frame)} runs of {meta.get('t1', float('nan')):g} s, {meta.get('n_agents', '?')} agents. "
-        f"A run tracks when it reaches the end and max over agents of `{err}` is at most {band:g}.",
+        f"A run tracks when it reaches the end and max over agents of `{err}` ({describe_metric(err)}) "
+        f"is at most {band:g}.",
         "",
-        "Status: " + ", ".join(f"{k} {v}" for k, v in counts.items()) + f". Tracking: {int(ok.sum())} of {len(frame)}.",
+        "Outcomes: " + ", ".join(f"{k} {int(class_counts.get(k, 0))}" for k in shown) + f" (sum {len(frame)}).",
+        "Solver status: " + ", ".join(f"{k} {v}" for k, v in counts.items()) + ".",
         "",
     ]
+    if "verified" in frame and frame["verified"].fillna(False).astype(bool).any():
+        verified = frame[frame["verified"].fillna(False).astype(bool)]
+        agree = int(verified["converged"].fillna(False).astype(bool).sum())
+        lines += [
+            f"Verified: {len(verified)} runs re-run with rtol and atol divided by {meta.get('verify_factor', 100):g}; "
+            f"{agree} fall in the same class, {len(verified) - agree} do not (counted as inconclusive).",
+            "",
+        ]
+    if "near_singular" in frame and frame["near_singular"].fillna(False).astype(bool).any():
+        near = frame[frame["near_singular"].fillna(False).astype(bool)]
+        lines += [
+            f"Warning: {len(near)} runs passed near a singular exact alpha-dot (smallest denominator "
+            f"{near['min_alpha_dot_denominator'].min():.3g}).",
+            "",
+        ]
     if "n_negative" in frame:
         lines += [
             "## By number of negative control directions",
             "",
-            _table(group_summary(frame, "n_negative", band), "negative signs"),
+            _table(group_summary(frame, "n_negative", band), "negative signs", shown),
             "",
         ]
         by_pattern = group_summary(frame, "pattern", band)
@@ -111,28 +201,29 @@ def study_markdown(frame: pd.DataFrame, meta: dict, figures: list[str], band: fl
         lines += [f"## Sign patterns (a_i1 signs / a_i2 signs): {len(by_pattern) - len(failing)} of "
                   f"{len(by_pattern)} track in every run", ""]  # fmt: skip
         if len(failing):
-            statuses = frame.groupby("pattern")["status"].agg(lambda s: ", ".join(sorted(set(s))))
-            lines += ["| pattern | runs | tracking | statuses | median error |", "|---|---|---|---|---|"]
+            by_class = frame.assign(outcome=classes).groupby("pattern")["outcome"]
+            labels = by_class.agg(lambda s: ", ".join(sorted(set(s))))
+            lines += ["| pattern | runs | tracking | outcomes | median error |", "|---|---|---|---|---|"]
             for pattern, row in failing.iterrows():
                 lines.append(
-                    f"| `{pattern}` | {row['runs']:.0f} | {row['tracking']:.0f} | {statuses[pattern]} | "
+                    f"| `{pattern}` | {row['runs']:.0f} | {row['tracking']:.0f} | {labels[pattern]} | "
                     f"{row['median_error']:.3g} |"
                 )
             lines.append("")
     grid_keys = [k for k in meta.get("grid_keys", []) if k in frame]
     if grid_keys:
-        lines += ["## Grid", "", _table(group_summary(frame, grid_keys, band), ", ".join(grid_keys)), ""]
+        lines += ["## Grid", "", _table(group_summary(frame, grid_keys, band), ", ".join(grid_keys), shown), ""]
     finished = frame[frame["status"] == "success"]
     if len(finished):
         lines += ["## Metrics of the finished runs (median, 90th percentile, worst)", ""]
-        lines += ["| metric | median | 90th percentile | worst |", "|---|---|---|---|"]
+        lines += ["| metric | what it is | median | 90th percentile | worst |", "|---|---|---|---|---|"]
         for name in (err, "iae", "peak_abs_u", "control_energy", "settling_time_band_0.05"):
             if name in finished:
                 values = finished[name].to_numpy(float)
                 values = values[np.isfinite(values)]
                 if values.size:
                     q = np.quantile(values, [0.5, 0.9])
-                    lines.append(f"| {name} | {q[0]:.3g} | {q[1]:.3g} | {values.max():.3g} |")
+                    lines.append(f"| {name} | {describe_metric(name)} | {q[0]:.3g} | {q[1]:.3g} | {values.max():.3g} |")
         lines.append("")
     if figures:
         lines += ["## Figures", ""] + [f"- [{name}]({name})" for name in figures] + [""]

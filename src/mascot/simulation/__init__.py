@@ -1,15 +1,17 @@
 """The simulator: one entry point, ``simulate``, its batched form, and the result they return."""
 
 from .batch import BatchResult, simulate_batch
-from .result import SIGNAL_UNITS, SimulationError, SimulationResult
+from .result import SIGNAL_UNITS, Extrema, SimulationError, SimulationResult, Verification
 from .simulate import SolverOptions, simulate
 
 __all__ = [
     "SIGNAL_UNITS",
     "BatchResult",
+    "Extrema",
     "SimulationError",
     "SimulationResult",
     "SolverOptions",
+    "Verification",
     "simulate",
     "simulate_batch",
 ]

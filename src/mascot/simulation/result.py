@@ -115,7 +115,9 @@ class Verification:
     tolerance : float
         Largest relative change of a converged run.
     converged : bool
-        Same status and every change within ``tolerance``.
+        Same status and every change (overall and per agent) within ``tolerance``.
+    agent_changes : dict of str to list of float
+        Per metric, the relative change of each agent's value.
     """
 
     rtol: float
@@ -125,15 +127,33 @@ class Verification:
     changes: dict
     tolerance: float
     converged: bool
+    agent_changes: dict = field(default_factory=dict)
 
-    def digits(self, name: str) -> int:
-        """Significant digits of a metric that the reference confirms (0 to 15)."""
-        change = self.changes[name][2]
+    def digits(self, name: str, agent: int | None = None) -> int:
+        """Significant digits of a metric (overall, or of agent ``agent`` from 0) that the
+        reference confirms (0 to 15): a relative change below 5e-4 confirms 3 digits."""
+        change = self.changes[name][2] if agent is None else self.agent_changes[name][agent]
         if not np.isfinite(change):
             return 0
         if change == 0.0:
             return 15
         return int(max(0, min(15, np.floor(-np.log10(2.0 * change)))))
+
+    def to_dict(self) -> dict:
+        """Plain types for JSON."""
+        return {
+            "rtol": self.rtol,
+            "atol": self.atol,
+            "status": self.status,
+            "reference_status": self.reference_status,
+            "tolerance": self.tolerance,
+            "converged": self.converged,
+            "changes": {
+                k: {"value": v[0], "reference": v[1], "relative_change": v[2]} for k, v in self.changes.items()
+            },
+            "digits": {k: self.digits(k) for k in self.changes},
+            "agent_digits": {k: [self.digits(k, i) for i in range(len(v))] for k, v in self.agent_changes.items()},
+        }
 
     def summary(self) -> str:
         """One line: converged or not, and the largest relative change."""

@@ -237,23 +237,28 @@ def compare_runs(result: SimulationResult, reference: SimulationResult, solver: 
     """The ``Verification`` of ``result`` by ``reference`` (the same run at tighter tolerances)."""
     from ..analysis.metrics import tracking_metrics
 
-    ours = {"t_final": result.stats["t_final"], **tracking_metrics(result)["overall"]}
-    theirs = {"t_final": reference.stats["t_final"], **tracking_metrics(reference)["overall"]}
-    changes = {}
+    def change(value, ref) -> float:
+        if np.isnan(value) and np.isnan(ref):
+            return 0.0
+        if np.isnan(value) or np.isnan(ref):
+            return float("inf")
+        return abs(value - ref) / max(abs(ref), 1e-300) if value != ref else 0.0
+
+    mine, theirs = tracking_metrics(result), tracking_metrics(reference)
+    ours = {"t_final": result.stats["t_final"], **mine["overall"]}
+    refs = {"t_final": reference.stats["t_final"], **theirs["overall"]}
+    changes, per_agent = {}, {}
     for name, value in ours.items():
         if name.endswith("_on_grid"):
             continue  # a sample of the output grid, not a property of the solution
-        ref = theirs.get(name, float("nan"))
-        if np.isnan(value) and np.isnan(ref):
-            change = 0.0
-        elif np.isnan(value) or np.isnan(ref):
-            change = float("inf")
-        else:
-            change = abs(value - ref) / max(abs(ref), 1e-300) if value != ref else 0.0
-        changes[name] = (float(value), float(ref), float(change))
+        ref = refs.get(name, float("nan"))
+        changes[name] = (float(value), float(ref), float(change(value, ref)))
+        if name in mine["agents"][0] and len(theirs["agents"]) == len(mine["agents"]):
+            per_agent[name] = [change(a[name], b[name]) for a, b in zip(mine["agents"], theirs["agents"], strict=True)]
     converged = result.status == reference.status and all(c[2] <= tolerance for c in changes.values())
+    converged = converged and all(max(c) <= tolerance for c in per_agent.values())
     return Verification(
-        solver.rtol, solver.atol, result.status, reference.status, changes, float(tolerance), bool(converged)
+        solver.rtol, solver.atol, result.status, reference.status, changes, float(tolerance), bool(converged), per_agent
     )
 
 

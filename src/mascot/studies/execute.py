@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .. import __version__
+from ..simulation.simulate import tightened
 from .spec import Sweep, SweepError
 
 __all__ = ["run_sweep", "SweepOutcome", "run_chunk", "read_table"]
@@ -76,15 +77,41 @@ class SweepOutcome:
 _BASES: dict = {}
 
 
-def _worker_init() -> None:
+def _worker_init(parent: int | None = None) -> None:
     # The parent decides when to stop; a Ctrl-C in the terminal must not kill workers mid-write.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _exit_with_parent(parent)
+
+
+def _exit_with_parent(parent: int | None) -> None:
+    """End this worker when the parent process dies, even by SIGKILL (which no handler sees)."""
+    try:
+        import ctypes
+
+        # Linux: the kernel sends SIGKILL to this process when its parent exits.
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(1, signal.SIGKILL, 0, 0, 0) == 0:  # PR_SET_PDEATHSIG
+            if parent is not None and os.getppid() != parent:
+                os._exit(1)  # the parent died before prctl took effect
+            return
+    except (OSError, AttributeError):
+        pass
+    import threading
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    if parent is not None:
+        threading.Thread(target=watch, daemon=True).start()
 
 
 def run_chunk(task: dict) -> tuple[int, list[dict]]:
     """Run one chunk of a sweep on one core; returns (chunk index, table rows)."""
     import numba
 
+    from ..analysis.studies import verification_columns
     from ..scenario import loads_scenario
     from ..simulation.batch import simulate_batch
 
@@ -103,10 +130,24 @@ def run_chunk(task: dict) -> tuple[int, list[dict]]:
         solver=task["solver"],
         chunk_size=len(task["variations"]),
     )
+    checked = task.get("verify", [])
+    references = {}
+    if checked:
+        reference = simulate_batch(
+            scenario.problem,
+            scenario.controller,
+            [task["variations"][k] for k in checked],
+            t0=scenario.t0,
+            t1=task["t1"],
+            saveat=task["saveat"],
+            solver=task["verify_solver"],
+            chunk_size=len(checked),
+        )
+        references = dict(zip(checked, reference.rows, strict=True))
     rows = []
-    for cols, variation, row in zip(task["columns"], task["variations"], batch.rows, strict=True):
+    for k, (cols, variation, row) in enumerate(zip(task["columns"], task["variations"], batch.rows, strict=True)):
         outcome = {k: v for k, v in row.items() if k != "run" and k not in variation}
-        rows.append({**cols, **outcome})
+        rows.append({**cols, **outcome, **verification_columns(outcome, references.get(k))})
     return task["index"], rows
 
 
@@ -128,20 +169,35 @@ class _ProcessExecutor:
         from concurrent.futures import ProcessPoolExecutor
 
         context = multiprocessing.get_context("spawn")
-        self.pool = ProcessPoolExecutor(self.workers, mp_context=context, initializer=_worker_init)
+        self.pool = ProcessPoolExecutor(
+            self.workers, mp_context=context, initializer=_worker_init, initargs=(os.getpid(),)
+        )
         return self
 
     def map(self, tasks: list[dict]) -> Iterator[tuple[int, list]]:
         from concurrent.futures import as_completed
         from concurrent.futures.process import BrokenProcessPool
 
+        processes = {}
         futures = [self.pool.submit(run_chunk, task) for task in tasks]
+        processes.update(getattr(self.pool, "_processes", None) or {})
         try:
             for future in as_completed(futures):
+                processes.update(getattr(self.pool, "_processes", None) or {})
                 yield future.result()
         except BrokenProcessPool:
+            processes.update(getattr(self.pool, "_processes", None) or {})
+            codes = [p.exitcode for p in processes.values() if p.exitcode not in (None, 0)]
+            killed = sorted({-c for c in codes if c < 0})
+            if killed:
+                names = ", ".join(signal.Signals(k).name if k in signal.Signals._value2member_map_ else str(k)
+                                  for k in killed)  # fmt: skip
+                raise SweepError(
+                    f"a worker process was killed by {names} (out of memory, or stopped from outside); the "
+                    "finished chunks are kept, run the same command to resume"
+                ) from None
             raise SweepError(
-                "a worker process died; when run_sweep is called from a script, the call must sit under "
+                "a worker process died at start; when run_sweep is called from a script, the call must sit under "
                 "`if __name__ == '__main__':` (worker processes import the script)"
             ) from None
 
@@ -222,14 +278,20 @@ def _write_parquet(rows: list[dict], path: Path, metadata: dict) -> None:
     os.replace(tmp, path)
 
 
-def _part_done(path: Path, expected_rows: int) -> bool:
+def _part_done(path: Path, fingerprint: str, runs: range) -> bool:
+    """A part holds exactly the runs ``runs`` of the sweep with ``fingerprint`` (else it is computed again).
+
+    A part copied from another chunk, left by another sweep or cut short fails one of the checks.
+    """
     import pyarrow.parquet as pq
 
     if not path.exists():
         return False
     try:
-        return pq.read_metadata(path).num_rows == expected_rows
-    except Exception:  # a damaged part is computed again
+        table = pq.read_table(path, columns=["run"])
+        meta = json.loads((table.schema.metadata or {}).get(METADATA_KEY, b"{}"))
+        return meta.get("fingerprint") == fingerprint and table.column("run").to_pylist() == list(runs)
+    except Exception:  # a damaged or foreign file is computed again
         return False
 
 
@@ -242,10 +304,16 @@ def read_table(path: str | Path):
         path = path / TABLE
     if not path.exists():
         raise FileNotFoundError(f"{path}: no sweep table (run the sweep to the end first)")
-    table = pq.read_table(path)
+    try:
+        table = pq.read_table(path)
+        meta = table.schema.metadata or {}
+        sweep = json.loads(meta[METADATA_KEY]) if METADATA_KEY in meta else None
+    except Exception as exc:  # pyarrow raises several kinds for a file that is not Parquet
+        raise SweepError(f"{path}: not a readable Parquet table ({type(exc).__name__}: {exc})") from None
+    if sweep is None or not {"run", "status"} <= set(table.column_names):
+        raise SweepError(f"{path}: not a table written by mascot sweep (no sweep metadata or run/status columns)")
     frame = table.to_pandas()
-    meta = table.schema.metadata or {}
-    frame.attrs["sweep"] = json.loads(meta[METADATA_KEY]) if METADATA_KEY in meta else {}
+    frame.attrs["sweep"] = sweep
     return frame
 
 
@@ -330,9 +398,11 @@ def run_sweep(
     chunks = -(-sweep.runs // size)
     todo, done_runs = [], 0
     base_toml = sweep.scenario.to_toml()
+    verified = sweep.verified_runs
+    verify_solver = tightened(sweep.solver, sweep.settings.get("verify_factor", 100.0))
     for k in range(chunks):
         lo, hi = k * size, min(sweep.runs, (k + 1) * size)
-        if _part_done(_part_path(out, k), hi - lo):
+        if _part_done(_part_path(out, k), sweep.fingerprint, range(lo, hi)):
             done_runs += hi - lo
             continue
         todo.append(
@@ -345,6 +415,8 @@ def run_sweep(
                 "solver": sweep.solver,
                 "variations": sweep.variations[lo:hi],
                 "columns": sweep.columns[lo:hi],
+                "verify": [k - lo for k in range(lo, hi) if k in verified],
+                "verify_solver": verify_solver,
             }
         )
     computed = 0

@@ -10,7 +10,12 @@ and seeded random draws from stated distributions. The runs are their product, i
     directions = "all"             # every sign of (a_i1, a_i2): 2^(2n) patterns; "a1", "a2", "none"
     chunk_size = 8                 # runs per task and per part file of the table
     # t1 = 30.0                    # horizon (s); default the scenario's
-    # max_steps = 200000           # step cap of each run (a stiff run stops with max_steps)
+    # max_steps = 3000000          # step cap of each run (a run that hits it is inconclusive)
+    # rtol = 1e-8                  # tolerances of every run; default the scenario's
+    # atol = 1e-11
+    # verify = "all"               # re-run every run (or an integer: a seeded sample) at rtol/100
+    # verify_seed = 0
+    # verify_factor = 100.0
 
     [grid]                         # every combination; a value is a number or one per agent
     "controller.rho1" = [10.0, 50.0]
@@ -55,11 +60,30 @@ from ..simulation.batch import apply_variation
 
 __all__ = ["Sweep", "SweepError", "load_sweep", "loads_sweep", "builtin_sweep", "BUILTIN_SWEEPS"]
 
-TOP_KEYS = ("name", "base", "directions", "chunk_size", "t1", "saveat", "max_steps", "grid", "random")
+TOP_KEYS = (
+    "name",
+    "base",
+    "directions",
+    "chunk_size",
+    "t1",
+    "saveat",
+    "max_steps",
+    "rtol",
+    "atol",
+    "verify",
+    "verify_seed",
+    "verify_factor",
+    "grid",
+    "random",
+)
 DIRECTIONS = ("none", "all", "a1", "a2")
 DISTRIBUTIONS = ("uniform", "normal", "loguniform", "choice")
 AGENT_FIELDS = ("x0", "v0", "a1", "a2")
 BUILTIN_SWEEPS = ("directions-case1",)
+# Step cap of a run: high enough that the bounded runs of the shipped study never reach it (the
+# most a finished run of directions-case1 takes is about 354,000 steps at rtol 1e-6 and 850,000 at
+# 1e-8); a run that does is inconclusive, not a failure.
+DEFAULT_MAX_STEPS = 3_000_000
 # A sweep larger than this is almost certainly a typo (2^(2n) with a large n).
 MAX_RUNS = 1_000_000
 
@@ -119,8 +143,20 @@ class Sweep:
 
     @property
     def solver(self):
-        """The base scenario's solver options with the sweep's step cap."""
-        return dataclasses.replace(self.scenario.solver, max_steps=self.settings["max_steps"])
+        """The base scenario's solver options with the sweep's step cap (and tolerances, if set)."""
+        tolerances = {k: self.settings[k] for k in ("rtol", "atol") if k in self.settings}
+        return dataclasses.replace(self.scenario.solver, max_steps=self.settings["max_steps"], **tolerances)
+
+    @property
+    def verified_runs(self) -> frozenset:
+        """Indices of the runs re-run at tighter tolerances (``verify``: all, or a seeded sample)."""
+        verify = self.settings.get("verify", False)
+        if verify is False:
+            return frozenset()
+        if verify == "all" or verify >= self.runs:
+            return frozenset(range(self.runs))
+        rng = np.random.default_rng(self.settings.get("verify_seed", 0))
+        return frozenset(int(k) for k in rng.choice(self.runs, size=verify, replace=False))
 
     def to_toml(self) -> str:
         """The resolved sweep settings as TOML (the base by name; ``scenario.to_toml()`` resolves it)."""
@@ -146,6 +182,8 @@ class Sweep:
             "t1": self.t1,
             "runs": self.runs,
             "fingerprint": self.fingerprint,
+            "verify": self.settings.get("verify", False),
+            "verify_factor": self.settings.get("verify_factor", 100.0),
         }
 
 
@@ -173,6 +211,17 @@ def _check_key(r: _Reader, key: str, path: str, scenario: Scenario) -> None:
     if field not in allowed[section]:
         fields = ", ".join(allowed[section]) or "none"
         r.fail(path, f"{section} has no numeric setting {field!r}; it has: {fields}")
+
+
+def _verify(r: _Reader, value) -> bool | str | int:
+    """False, "all", or the size of a seeded sample of runs to verify."""
+    if value is False or value == "none":
+        return False
+    if value is True or value == "all":
+        return "all"
+    if isinstance(value, int) and not isinstance(value, bool):
+        return r.integer(value, "verify", minimum=1)
+    r.fail("verify", f'expected false, "all" or a number of runs to sample, got {value!r}')
 
 
 def _value(r: _Reader, value, path: str, n: int):
@@ -310,8 +359,17 @@ def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = Fal
         "base": base_name,
         "directions": directions,
         "chunk_size": r.integer(raw.get("chunk_size", 8), "chunk_size", minimum=1),
-        "max_steps": r.integer(raw.get("max_steps", 200_000), "max_steps", minimum=1),
+        "max_steps": r.integer(raw.get("max_steps", DEFAULT_MAX_STEPS), "max_steps", minimum=1),
+        "verify": _verify(r, raw.get("verify", False)),
+        "verify_seed": r.integer(raw.get("verify_seed", 0), "verify_seed", minimum=0),
+        "verify_factor": r.number(raw.get("verify_factor", 100.0), "verify_factor", positive=True),
     }
+    for key in ("rtol", "atol"):
+        if key in raw:
+            settings[key] = r.number(raw[key], key, positive=True)
+    if settings["verify_factor"] <= 1.0:
+        r.fail("verify_factor", f"must be > 1 (the reference runs use rtol and atol divided by it), got "
+               f"{settings['verify_factor']:g}")  # fmt: skip
     if "t1" in raw:
         settings["t1"] = r.number(raw["t1"], "t1", positive=True)
         if settings["t1"] <= scenario.t0:
