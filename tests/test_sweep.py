@@ -131,6 +131,32 @@ def test_bad_verify_settings_are_refused(text, message):
         loads_sweep(text, source="s.toml")
 
 
+def test_ambiguous_or_inconsistent_sweep_files_are_refused():
+    both = 'base = "case1"\n[grid]\n"fault.omega" = [1.0, 2.0]\n[random]\ndraws = 2\n[random.vary]\n'
+    both += '"fault.omega" = { uniform = [1.0, 2.0] }\n'
+    with pytest.raises(SweepError, match='random.vary."fault.omega": is also on the grid'):
+        loads_sweep(both, source="s.toml")
+    with pytest.raises(SweepError, match="saveat: the output step 20 s exceeds the horizon 10 s"):
+        loads_sweep('base = "case1"\nt1 = 10.0\nsaveat = 20.0', source="s.toml")
+    # 256 patterns x 4000 grid points: counted and refused before a single run is built.
+    values = ", ".join(str(10.0 + k) for k in range(4000))
+    with pytest.raises(SweepError, match="1,024,000 runs is more than 1,000,000"):
+        loads_sweep(f'base = "case1"\ndirections = "all"\n[grid]\n"controller.rho1" = [{values}]', source="s.toml")
+
+
+def test_one_layer_of_directions_keeps_the_base_signs_of_the_other(tmp_path):
+    from mascot.scenario import builtin_scenario
+
+    text = builtin_scenario("case1").to_toml().replace("a2 = 2.0", "a2 = [2.0, -2.0, 2.0, 2.0]")
+    assert "a2 = [2.0, -2.0, 2.0, 2.0]" in text
+    base = _write(tmp_path, text, "mixed.toml")
+    sweep = loads_sweep(f'base = "{base.name}"\ndirections = "a1"\n', source=str(tmp_path / "s.toml"))
+    assert sweep.runs == 16
+    for variation, cols in zip(sweep.variations, sweep.columns, strict=True):
+        np.testing.assert_array_equal(variation["agents.a2"], [2.0, -2.0, 2.0, 2.0])
+        assert cols["pattern"].endswith("/+-++")
+
+
 def test_verify_picks_all_runs_or_a_seeded_sample():
     assert builtin_sweep("directions-case1").verified_runs == frozenset(range(256))
     sample = loads_sweep(SMALL.replace("t1 = 1.0", "t1 = 1.0\nverify = 5\nverify_seed = 3"))

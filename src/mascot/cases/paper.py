@@ -1,4 +1,4 @@
-"""The paper's two simulation cases (SPEC sections 5 and 6), built from the public objects."""
+"""The paper's two simulation cases (Section 4: Figures 3-9 and 10-18), built from the public objects."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Gaussian fuzzy logic system of eq. (5)-(6), SPEC section 3."""
+"""Gaussian fuzzy logic system of eq. (5)-(6)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Scheme 1: the paper's adaptive fuzzy Nussbaum controller (SPEC section 4)."""
+"""Scheme 1: the paper's adaptive fuzzy Nussbaum controller, eq. (12)-(42)."""
 
 from __future__ import annotations
 
@@ -193,7 +193,7 @@ class Scheme1(Controller):
 
 @njit(cache=True)
 def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
-    """Scheme 1 of SPEC section 4 for every agent (see ``control/base.py`` for the signature)."""
+    """Scheme 1, eq. (12)-(42), for every agent (see ``control/base.py`` for the signature)."""
     n, indptr, indices, weights, pin, a1, a2, act_breaks, act_slopes, act_offsets, leader = plant
     x, v, xdot, gd, lead = env
     m, gains, centres, inv_var, theta, tau, mode, nuss_code, work, geometric = q

@@ -1,10 +1,11 @@
 """Scheme 2: a reconstruction of the distributed adaptive neural dynamic-surface controller with
-Nussbaum gains of Shahvali and Shojaei (Nonlinear Dynamics 83 (2015) 2213-2228), SPEC section 7.
+Nussbaum gains of Shahvali and Shojaei (Nonlinear Dynamics 83 (2015) 2213-2228), the scheme the
+paper compares with in Figures 17-18.
 
 The 2015 paper's equations are not available here: only its abstract and the parameter list
 that the 2022 paper publishes. This is the standard design of that family (RBF networks,
 dynamic surface control, one adaptive scalar per agent in the minimal-learning-parameter style,
-Nussbaum gains), with the published parameters mapped as SPEC section 7 states. Choices not
+Nussbaum gains), with the parameters the paper publishes for it mapped as documented below. Choices not
 fixed by the source: N(zeta) = zeta^2 cos(zeta); zeta_i1(0) = zeta_i2(0) = 0.01; theta_i(0) = 0;
 RBF inputs Z_i1 = [x_i, x_j (j in N_i), x_d, x_d'] and Z_i2 = [x_i, v_i, varpi_i, varpi_i'];
 six centres per input at (2.5, 1.5, 0.5, -0.5, -1.5, -2.5) used rule-wise, width 1, not
@@ -28,7 +29,7 @@ from .nussbaum import KappaSquaredCos, Nussbaum
 __all__ = ["Scheme2", "scheme2_kernel", "RECONSTRUCTION_NOTE"]
 
 RECONSTRUCTION_NOTE = (
-    "Scheme 2 is a reconstruction (SPEC section 7) from the published parameter list and the "
+    "Scheme 2 is a reconstruction (mascot/control/scheme2.py) from the published parameter list and the "
     "abstract of Shahvali & Shojaei (2015), not their exact equations."
 )
 GAIN_ROWS = ("c1", "c2", "l2", "kappa", "r1", "r2", "gamma", "sigma")

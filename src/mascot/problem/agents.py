@@ -1,4 +1,4 @@
-"""Follower dynamics of SPEC section 1, stacked over agents.
+"""Follower dynamics of eq. (1) with the actuator of eq. (2), stacked over agents.
 
     x_i' = a1_i v_i + f(x, v)_i + delta1(t)_i
     v_i' = a2_i uF_i + g(x, v)_i + delta2(t)_i

@@ -1,4 +1,5 @@
-"""Directed communication graph of the followers and the leader's pinning (SPEC section 2)."""
+"""Directed communication graph of the followers and the leader's pinning (Assumption 3: a spanning
+tree rooted at the leader)."""
 
 from __future__ import annotations
 

@@ -297,10 +297,15 @@ def _draw(rng: np.random.Generator, dist: dict, count: int, n: int) -> np.ndarra
     return rng.choice(np.asarray(dist["choice"]), size=size)
 
 
-def sign_patterns(n: int, directions: str) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(signs of a_i1, signs of a_i2) of every pattern, all positive first."""
+def sign_patterns(n: int, directions: str, base: tuple | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(signs of a_i1, signs of a_i2) of every pattern, all positive first.
+
+    ``base``: the base scenario's signs (default all +), kept in the layer that does not vary
+    (``"a1"`` varies a_i1 only, ``"a2"`` a_i2 only, ``"none"`` neither).
+    """
+    s1_base, s2_base = (np.ones(n), np.ones(n)) if base is None else (np.asarray(b, dtype=float) for b in base)
     if directions == "none":
-        return [(np.ones(n), np.ones(n))]
+        return [(s1_base.copy(), s2_base.copy())]
     layers = {"all": 2 * n, "a1": n, "a2": n}[directions]
     out = []
     for bits in itertools.product([1.0, -1.0], repeat=layers):
@@ -308,9 +313,9 @@ def sign_patterns(n: int, directions: str) -> list[tuple[np.ndarray, np.ndarray]
         if directions == "all":
             out.append((signs[:n], signs[n:]))
         elif directions == "a1":
-            out.append((signs, np.ones(n)))
+            out.append((signs, s2_base.copy()))
         else:
-            out.append((np.ones(n), signs))
+            out.append((s1_base.copy(), signs))
     return out
 
 
@@ -376,23 +381,35 @@ def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = Fal
             r.fail("t1", f"must be after the scenario's t0 = {scenario.t0:g}")
     if "saveat" in raw:
         settings["saveat"] = r.number(raw["saveat"], "saveat", positive=True)
+    horizon = settings.get("t1", scenario.t1) - scenario.t0
+    if settings.get("saveat", scenario.saveat) > horizon:
+        where = "saveat" if "saveat" in raw else "t1"
+        r.fail(
+            where, f"the output step {settings.get('saveat', scenario.saveat):g} s exceeds the horizon {horizon:g} s"
+        )
     grid = _grid(r, raw.get("grid", {}), scenario)
     settings["grid"] = grid
     random, dists = ({"draws": 1, "seed": 0, "vary": {}}, {})
     if "random" in raw:
         random, dists = _random(r, raw["random"], scenario)
     settings["random"] = random
+    for key in grid:
+        if key in dists:
+            r.fail(f'random.vary."{key}"', "is also on the grid; vary a key either on the grid or by the draws")
     if directions != "none":
         for key in (*grid, *dists):
             if key in ("agents.a1", "agents.a2"):
                 where = "grid" if key in grid else "random.vary"
                 r.fail(f'{where}."{key}"', f"the signs of {key} are set by directions = {directions!r}")
-    patterns = sign_patterns(n, directions)
-    grid_points = list(itertools.product(*grid.values())) if grid else [()]
+    # Counted before anything is built: 2^(2n) patterns of a large network would not fit in memory.
     draws = random["draws"]
-    total = len(patterns) * len(grid_points) * draws
+    layers = {"none": 0, "all": 2 * n, "a1": n, "a2": n}[directions]
+    total = 2**layers * int(np.prod([len(v) for v in grid.values()], dtype=object)) * draws
     if total > MAX_RUNS:
         r.fail("", f"{total:,} runs is more than {MAX_RUNS:,}; narrow the sweep")
+    base_signs = (np.sign(scenario.problem.agents.a1), np.sign(scenario.problem.agents.a2))
+    patterns = sign_patterns(n, directions, base_signs)
+    grid_points = list(itertools.product(*grid.values())) if grid else [()]
     rng = np.random.default_rng(random["seed"])
     drawn = {key: _draw(rng, dist, draws, n) for key, dist in dists.items()}
     base_a1, base_a2 = np.abs(scenario.problem.agents.a1), np.abs(scenario.problem.agents.a2)

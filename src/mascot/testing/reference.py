@@ -1,4 +1,4 @@
-"""An independent, deliberately plain transcription of Scheme 1 (SPEC section 4).
+"""An independent, deliberately plain transcription of Scheme 1, eq. (12)-(42).
 
 It shares no numerical code with the compiled simulator: agents are a Python loop, the fuzzy
 inputs are built as explicit vectors, d phi / d X is an explicit Jacobian, the dead-zone root of
