@@ -112,6 +112,16 @@ MALFORMED = [
     (variant("agents.f", ["x"]), r"agents\.f: expected one expression per agent \(2\), got 1"),
     (variant("fault.omega", "0.5 + sin(t)"), r"fault: omega: must be finite and > 0 for all t; .* at t = "),
     (variant("fault.k", 1.0), r"fault\.k: unknown key"),
+    # Sizes and shapes are checked where the file is read, not deep inside a solve.
+    (variant("agents.x0", 10**400), r"agents\.x0: does not fit a float64 \(an integer of 401 digits\)"),
+    (variant("solver", {"max_steps": 2**70}), r"solver\.max_steps: must be at most 9,223,372,036,854,775,807"),
+    (variant("simulation", {"t1": 1e308}), r"simulation\.saveat: .* would save .* the limit is 10,000,000"),
+    (variant("simulation", {"t1": 1e9}), r"simulation\.saveat: .* would save 1e\+11 output times"),
+    (variant("controller.w1_0", [0.1, 0.2]), r"controller\.w1_0: expected a scalar, shape \(7,\) or \(2, 7\)"),
+    (
+        variant("graph", {"edges": [[0, 1], [0, 1, 2.0]], "leader": [0]}),
+        r"graph: edges\[1\]: duplicate edge 0 -> 1",
+    ),
     # Python hooks are refused without --allow-python
     (
         variant("agents.g", {"python": "os:system"}),
@@ -146,12 +156,23 @@ def test_at_least_forty_malformed_files_and_nothing_ran(tmp_path):
         ("[agents]\nx0 = [0.1, 0.2\n", r"invalid TOML"),
         ("name = 3\n" + tomli_w.dumps({k: v for k, v in BASE.items() if k != "name"}), r"name: expected a non-empty"),
         ("x" * 1_000_001, r"file: larger than"),
+        ("x = " + "[" * 5000 + "]" * 5000, r"invalid TOML: arrays or tables nested too deeply"),
     ],
 )
 def test_unreadable_text_gets_one_line_errors(text, pattern):
     with pytest.raises(ScenarioError, match=pattern) as info:
         loads_scenario(text, source="s.toml")
     assert "\n" not in str(info.value)
+
+
+def test_a_scalar_x0_with_a_count_gives_count_agents():
+    data = variant("agents.x0", 0.1)
+    data["agents"]["count"] = 12
+    scenario = loads_scenario(tomli_w.dumps(data), source="s.toml")
+    assert scenario.problem.n == 12 and scenario.settings["agents"]["count"] == 12
+    np.testing.assert_array_equal(scenario.problem.agents.x0, np.full(12, 0.1))
+    again = loads_scenario(scenario.to_toml(), source="again.toml")
+    assert again.problem.n == 12
 
 
 def test_a_scenario_without_fault_and_with_scheme2_runs(tmp_path):

@@ -63,3 +63,7 @@ def choice(name: str, value: str, options: Sequence[str]) -> str:
     if value not in options:
         raise ValueError(f"{name}: unknown option {value!r}; choose one of {', '.join(map(repr, options))}")
     return value
+
+
+# Most output times one solve saves by default (each is a row of every state and signal in memory).
+MAX_OUTPUT_TIMES = 10_000_000

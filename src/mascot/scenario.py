@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._validation import MAX_OUTPUT_TIMES
 from .control import FixedGain, GaussianFuzzyBasis, Scheme1, Scheme2, nussbaum
 from .control.base import Controller
 from .problem import (
@@ -110,7 +111,10 @@ class _Reader:
     def number(self, value, path: str, *, positive: bool = False, nonnegative: bool = False) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             self.fail(path, f"expected a number, got {_kind(value)}")
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:
+            self.fail(path, f"does not fit a float64 (an integer of {len(str(abs(value)))} digits)")
         if not np.isfinite(value):
             self.fail(path, f"must be finite, got {value}")
         if positive and value <= 0:
@@ -124,6 +128,8 @@ class _Reader:
             self.fail(path, f"expected an integer, got {_kind(value)}")
         if minimum is not None and value < minimum:
             self.fail(path, f"must be >= {minimum}, got {value}")
+        if value > INT64_MAX:
+            self.fail(path, f"must be at most {INT64_MAX:,} (int64), got an integer of {len(str(value))} digits")
         return value
 
     def per_agent(self, value, path: str, n: int, **checks):
@@ -168,6 +174,7 @@ def _join(path: str, key: str) -> str:
 
 # ------------------------------------------------------------------------------ sections
 AGENT_KEYS = ("count", "x0", "v0", "a1", "a2", "f", "g", "delta1", "delta2", "parameters")
+INT64_MAX = 2**63 - 1
 SCHEME1_KEYS = (
     "rho1", "rho2", "gamma1", "gamma2", "eta1", "eta2", "eps1", "eps2",
     "theta", "tau", "alpha_dot", "kappa1_0", "kappa2_0", "w1_0", "w2_0",
@@ -230,7 +237,9 @@ def _agents(r: _Reader, raw, allow_python: bool) -> tuple[dict, Agents]:
             r.fail(path, str(exc))
         out[name] = value
     try:
-        agents = Agents(out["x0"], out["v0"], out["a1"], out["a2"], **funcs)
+        # A scalar x0 with agents.count means count agents that start alike.
+        x0 = np.full(n, out["x0"]) if not isinstance(out["x0"], list) else out["x0"]
+        agents = Agents(x0, out["v0"], out["a1"], out["a2"], **funcs)
     except (ValueError, TypeError) as exc:
         r.fail("agents", str(exc))
     return out, agents
@@ -491,7 +500,15 @@ def _simulation(r: _Reader, raw) -> dict:
     saveat = r.number(raw.get("saveat", 0.01), "simulation.saveat", positive=True)
     if saveat > t1 - t0:
         r.fail("simulation.saveat", f"must not exceed the horizon t1 - t0 = {t1 - t0:g}")
+    _check_output_times(r, "simulation.saveat", t1 - t0, saveat)
     return {"t0": t0, "t1": t1, "saveat": saveat}
+
+
+def _check_output_times(r: _Reader, path: str, horizon: float, saveat: float) -> None:
+    points = horizon / saveat
+    if not points <= MAX_OUTPUT_TIMES:
+        r.fail(path, f"{saveat:g} s over {horizon:g} s would save {points:.3g} output times; the limit is "
+               f"{MAX_OUTPUT_TIMES:,}")  # fmt: skip
 
 
 TOP_KEYS = ("name", "agents", "graph", "leader", "fault", "controller", "solver", "simulation")
@@ -502,10 +519,7 @@ def loads_scenario(text: str, *, source: str = "<string>", allow_python: bool = 
     r = _Reader(source)
     if len(text) > MAX_TEXT:
         r.fail("file", f"larger than {MAX_TEXT} characters")
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{source}: invalid TOML: {exc}") from None
+    raw = parse_toml(text, source, ScenarioError)
     raw = r.table(raw, "", TOP_KEYS, required=("agents", "graph", "leader", "controller"))
     name = raw.get("name", Path(source).stem if source != "<string>" else "scenario")
     if not isinstance(name, str) or not name:
@@ -522,6 +536,7 @@ def loads_scenario(text: str, *, source: str = "<string>", allow_python: bool = 
         problem = Problem(agents, graph, leader, fault, name=name)
     except (ValueError, TypeError) as exc:
         r.fail("graph", str(exc))
+    _check_controller_fits(r, controller, problem)
     settings = {
         "name": name,
         "agents": agents_out,
@@ -533,6 +548,30 @@ def loads_scenario(text: str, *, source: str = "<string>", allow_python: bool = 
         "simulation": sim,
     }
     return Scenario(name, problem, controller, solver, sim["t0"], sim["t1"], sim["saveat"], settings)
+
+
+def parse_toml(text: str, source: str, error: type[ScenarioError] = ScenarioError) -> dict:
+    """TOML text as a dict, or ``error`` with one line (bad syntax, nesting too deep)."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{source}: invalid TOML: {exc}") from None
+    except RecursionError:
+        raise error(f"{source}: invalid TOML: arrays or tables nested too deeply") from None
+
+
+def _check_controller_fits(r: _Reader, controller, problem: Problem) -> None:
+    """The controller's states and parameters have the shapes this problem needs (before any solve)."""
+    from .simulation._engine import initial_state
+
+    try:
+        initial_state(problem, controller)
+        controller.pack(problem)
+    except (ValueError, TypeError) as exc:
+        text = str(exc)
+        key, _, reason = text.partition(": ")
+        path = f"controller.{key}" if reason and key.isidentifier() else "controller"
+        r.fail(path, reason if reason and key.isidentifier() else text)
 
 
 def read_text(path: str | Path, error: type[ScenarioError] = ScenarioError) -> str:

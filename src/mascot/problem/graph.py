@@ -118,6 +118,8 @@ class Graph:
                 raise ValueError(f"edges[{k}]: self-loop {edge!r}")
             if not np.isfinite(w) or w <= 0:
                 raise ValueError(f"edges[{k}]: weight must be finite and > 0, got {w}")
+            if a[i, j] != 0:
+                raise ValueError(f"edges[{k}]: duplicate edge {j} -> {i} (give each edge once, with its weight)")
             a[i, j] = w
         b = np.zeros(n)
         for i in leader:

@@ -71,7 +71,7 @@ def _schedule_key(actuator):
     return None if schedule is None else schedule.__mascot_source__
 
 
-def _check_same_structure(base: Problem, varied: Problem, variation: dict) -> None:
+def check_same_structure(base: Problem, varied: Problem, variation: dict) -> None:
     """Every run shares the compiled code: same plant functions, graph and fault schedule."""
     for name in ("f", "g", "delta1", "delta2"):
         if getattr(varied.agents, name) is not getattr(base.agents, name):
@@ -143,7 +143,7 @@ def simulate_batch(
         chunk = variations[first : first + chunk_size]
         pairs = [apply_variation(problem, controller, v) for v in chunk]
         for variation, (prob, _) in zip(chunk, pairs, strict=True):
-            _check_same_structure(problem, prob, variation)
+            check_same_structure(problem, prob, variation)
         if kernels is None:
             kernels = plant_kernels(
                 problem.agents, type(controller).kernel, problem.actuator.schedule(), len(controller.pack(problem))

@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass, replace
 import numba
 import numpy as np
 
-from .._validation import choice, finite_scalar
+from .._validation import MAX_OUTPUT_TIMES, choice, finite_scalar
 from ..control.base import Controller
 from ..problem.problem import Problem
 from . import _solver
@@ -77,18 +77,26 @@ class SolverOptions:
         finite_scalar("rtol", self.rtol, positive_only=True)
         finite_scalar("atol", self.atol, positive_only=True)
         finite_scalar("max_abs_state", self.max_abs_state, positive_only=True)
-        if int(self.max_steps) != self.max_steps or self.max_steps < 0:
-            raise ValueError(f"max_steps: expected an integer >= 0, got {self.max_steps!r}")
+        if int(self.max_steps) != self.max_steps or not 0 <= self.max_steps <= 2**63 - 1:
+            raise ValueError(f"max_steps: expected an integer in [0, 2^63 - 1], got {self.max_steps!r}")
         if int(self.parallel_agents) != self.parallel_agents or self.parallel_agents < 0:
             raise ValueError(f"parallel_agents: expected an integer >= 0, got {self.parallel_agents!r}")
 
 
-def _grid(t0: float, t1: float, saveat) -> np.ndarray:
+def _grid(t0: float, t1: float, saveat, max_output_times: int = MAX_OUTPUT_TIMES) -> np.ndarray:
     if saveat is None:
         saveat = 0.01
+    if not np.isfinite(t1 - t0):
+        raise ValueError(f"t1: the horizon t1 - t0 = {t1 - t0} is not finite")
     if np.ndim(saveat) == 0:
         dt = finite_scalar("saveat", saveat, positive_only=True)
-        count = int(np.floor((t1 - t0) / dt + 1e-9)) + 1
+        points = (t1 - t0) / dt
+        if not points <= max_output_times:
+            raise ValueError(
+                f"saveat: {saveat:g} s over a horizon of {t1 - t0:g} s would save {points:.3g} output times; the "
+                f"limit is {max_output_times:,} (pass max_output_times to simulate to allow more)"
+            )
+        count = int(np.floor(points + 1e-9)) + 1
         grid = t0 + dt * np.arange(count)
         if grid[-1] < t1 - 1e-12 * max(1.0, abs(t1)):
             grid = np.append(grid, t1)
@@ -115,6 +123,7 @@ def simulate(
     verify: bool = False,
     verify_factor: float = 100.0,
     verify_rtol: float = 1e-2,
+    max_output_times: int = MAX_OUTPUT_TIMES,
 ) -> SimulationResult:
     """Integrate the closed loop of ``problem`` under ``controller`` from t0 to t1.
 
@@ -141,6 +150,8 @@ def simulate(
         Solve again with rtol and atol divided by ``verify_factor`` and attach the comparison
         (``result.verification``): the run is *converged* when the status is the same and every
         metric of ``tracking_metrics`` changes by at most ``verify_rtol`` (relative).
+    max_output_times : int
+        Refuse a ``saveat`` that would save more output times than this (memory).
 
     Returns
     -------
@@ -159,7 +170,7 @@ def simulate(
     t1 = finite_scalar("t1", t1)
     if t1 <= t0:
         raise ValueError(f"t1: must be greater than t0 = {t0}, got {t1}")
-    grid = _grid(t0, t1, saveat)
+    grid = _grid(t0, t1, saveat, max_output_times)
 
     start = time.perf_counter()
     kernel = _kernel_for(controller, problem.n, solver)

@@ -37,7 +37,6 @@ import dataclasses
 import hashlib
 import itertools
 import json
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -49,14 +48,17 @@ from ..scenario import (
     BUILTIN,
     Scenario,
     ScenarioError,
+    _check_output_times,
     _kind,
     _Reader,
     builtin_scenario,
     load_scenario,
+    parse_toml,
     read_text,
     shipped_text,
 )
-from ..simulation.batch import apply_variation
+from ..simulation._engine import initial_state
+from ..simulation.batch import apply_variation, check_same_structure
 
 __all__ = ["Sweep", "SweepError", "load_sweep", "loads_sweep", "builtin_sweep", "BUILTIN_SWEEPS"]
 
@@ -348,10 +350,7 @@ def _base(r: _Reader, raw, source: str, allow_python: bool) -> tuple[str, Scenar
 def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = False) -> Sweep:
     """Read a sweep from TOML text; ``source`` names it in errors and anchors a relative base."""
     r = _SweepReader(source)
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepError(f"{source}: invalid TOML: {exc}") from None
+    raw = parse_toml(text, source, SweepError)
     raw = r.table(raw, "", TOP_KEYS, required=("base",))
     base_name, scenario = _base(r, raw["base"], source, allow_python)
     n = scenario.problem.n
@@ -387,6 +386,7 @@ def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = Fal
         r.fail(
             where, f"the output step {settings.get('saveat', scenario.saveat):g} s exceeds the horizon {horizon:g} s"
         )
+    _check_output_times(r, "saveat" if "saveat" in raw else "t1", horizon, settings.get("saveat", scenario.saveat))
     grid = _grid(r, raw.get("grid", {}), scenario)
     settings["grid"] = grid
     random, dists = ({"draws": 1, "seed": 0, "vary": {}}, {})
@@ -450,7 +450,11 @@ def _check_runs(r: _Reader, scenario: Scenario, variations: list, columns: list)
             continue
         checked.add(key)
         try:
-            apply_variation(scenario.problem, scenario.controller, variation)
+            problem, controller = apply_variation(scenario.problem, scenario.controller, variation)
+            # What a worker would do first: same compiled structure, states and parameters that fit.
+            check_same_structure(scenario.problem, problem, variation)
+            initial_state(problem, controller)
+            controller.pack(problem)
         except (ValueError, TypeError) as exc:
             r.fail(f"run {cols['run']}", f"{exc} (with {variation})")
 
