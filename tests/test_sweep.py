@@ -398,3 +398,44 @@ def test_workers_must_import_the_calling_script_safely(tmp_path):
     done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120, env=env)
     assert done.returncode != 0
     assert "if __name__ == '__main__'" in done.stderr
+
+
+def test_a_run_whose_class_changes_is_compared_again_one_round_tighter(monkeypatch):
+    """run_chunk's rounds, with the simulator replaced by a table of outcomes per tolerance."""
+    import mascot.simulation.batch as batch_module
+    from mascot.simulation.batch import BatchResult
+    from mascot.studies.execute import run_chunk
+
+    def row(status, error):
+        return {"run": 0, "status": status, "t_final": 30.0, "steps": 1, "max_abs_dx_after_10s": error}
+
+    outcomes = {  # per run: its rows at rtol 1e-6, 1e-8, 1e-10
+        0: [row("success", 0.01), row("success", 0.011), row("success", 0.011)],  # confirmed at once
+        1: [row("escaped", float("nan")), row("success", 0.2), row("success", 0.21)],  # confirmed one round later
+        2: [row("success", 0.01), row("escaped", float("nan")), row("success", 0.5)],  # never: inconclusive
+    }
+    level = {1e-6: 0, 1e-8: 1, 1e-10: 2}
+
+    def fake(problem, controller, variations, *, solver, **kw):
+        k = level[min(level, key=lambda r: abs(np.log(r / solver.rtol)))]
+        return BatchResult([outcomes[int(v["controller.rho1"]) - 10][k] for v in variations], None, 0.0)
+
+    monkeypatch.setattr(batch_module, "simulate_batch", fake)
+    sweep = loads_sweep(SMALL)
+    from mascot.simulation.simulate import tightened
+
+    solvers = [tightened(sweep.solver, 100.0), tightened(tightened(sweep.solver, 100.0), 100.0)]
+    variations = [{"controller.rho1": 10.0 + k} for k in range(3)]
+    task = {
+        "index": 0, "base_toml": sweep.scenario.to_toml(), "allow_python": False, "t1": 30.0, "saveat": 0.01,
+        "solver": sweep.solver, "variations": variations, "columns": [{"run": k} for k in range(3)],
+        "verify": [0, 1, 2], "verify_solvers": solvers,
+    }  # fmt: skip
+    _, rows = run_chunk(task)
+    first, second, third = rows
+    assert first["outcome"] == "tracked" and first["converged"] and first["verify_rounds"] == 1
+    assert first["rtol"] == pytest.approx(1e-6)
+    assert second["outcome"] == "bounded" and second["converged"] and second["verify_rounds"] == 2
+    assert second["rtol"] == pytest.approx(1e-8) and second["status"] == "success"  # the confirmed values
+    assert third["outcome"] == "inconclusive" and not third["converged"] and third["status"] == "success"
+    assert third["rtol"] == pytest.approx(1e-6)  # never confirmed: the run as asked

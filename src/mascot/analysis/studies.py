@@ -59,7 +59,8 @@ def verification_columns(row: dict, reference: dict | None, band: float = TRACK_
     outcome = outcome_of(row["status"], _row_error(row), band)
     if reference is None:
         return {"outcome": outcome, "verified": False, "reference_status": None, "reference_outcome": None,
-                "reference_error": float("nan"), "converged": None}  # fmt: skip
+                "reference_error": float("nan"), "converged": None, "reference_rtol": float("nan"),
+                "verify_rounds": 0}  # fmt: skip
     ref_outcome = outcome_of(reference["status"], _row_error(reference), band)
     converged = ref_outcome == outcome
     return {
@@ -176,10 +177,17 @@ def study_markdown(frame: pd.DataFrame, meta: dict, figures: list[str], band: fl
     ]
     if "verified" in frame and frame["verified"].fillna(False).astype(bool).any():
         verified = frame[frame["verified"].fillna(False).astype(bool)]
-        agree = int(verified["converged"].fillna(False).astype(bool).sum())
+        confirmed = verified["converged"].fillna(False).astype(bool)
+        rounds = verified.get("verify_rounds", pd.Series(1, index=verified.index))
+        first = int((confirmed & (rounds == 1)).sum())
+        later = int((confirmed & (rounds > 1)).sum())
+        factor = meta.get("verify_factor", 100)
         lines += [
-            f"Verified: {len(verified)} runs re-run with rtol and atol divided by {meta.get('verify_factor', 100):g}; "
-            f"{agree} fall in the same class, {len(verified) - agree} do not (counted as inconclusive).",
+            f"Verified: {len(verified)} runs re-run with rtol and atol divided by {factor:g}; {first} fall in the "
+            f"same class. {int((~confirmed).sum()) + later} did not; each was compared again with rtol and atol "
+            f"divided by {factor:g} once more (up to {meta.get('verify_rounds', 1)} rounds): {later} confirmed "
+            f"there (their row holds the values of the tolerance in the `rtol` column), "
+            f"{int((~confirmed).sum())} never (inconclusive).",
             "",
         ]
     if "near_singular" in frame and frame["near_singular"].fillna(False).astype(bool).any():

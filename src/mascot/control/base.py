@@ -72,6 +72,10 @@ class Controller:
         """
         return {}
 
+    def state_label(self, offset: int, n: int) -> tuple[int, str] | None:
+        """(agent from 0, name) of controller state ``offset``, for messages (None: unknown)."""
+        return None
+
     def pack(self, problem) -> tuple:
         """The parameters the kernel reads, as a tuple of arrays and scalars."""
         raise NotImplementedError

@@ -146,6 +146,18 @@ class Scheme1(Controller):
             parts.append(np.zeros(n))
         return np.concatenate(parts)
 
+    def state_label(self, offset: int, n: int) -> tuple[int, str] | None:
+        """kappa_i1, kappa_i2, an entry of W_i1 or W_i2, or alpha_f of agent i."""
+        m1 = self.basis.n_rules + 1
+        if offset < 2 * n:
+            return offset % n, "kappa1" if offset < n else "kappa2"
+        offset -= 2 * n
+        if offset < 2 * n * m1:
+            layer, rest = divmod(offset, n * m1)
+            return rest // m1, f"W{layer + 1}[{rest % m1}]"
+        offset -= 2 * n * m1
+        return (offset, "alpha_f") if offset < n else None
+
     def initial_copies(self, n: int) -> dict[int, str]:
         """alpha_f(0) = alpha(0) in filtered mode."""
         if self.alpha_dot != "filtered":

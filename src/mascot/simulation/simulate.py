@@ -404,7 +404,7 @@ def finish_run(kernels, controller: Controller, problem: Problem, grid, run: _Ru
         "t_final": float(run.st[_solver.ST_T]),
         **{name: int(run.counters[k]) for k, name in enumerate(counter_names)},
     }
-    status, message, agent = status_message(run.st, info, run.y, run.fy, n, solver)
+    status, message, agent = status_message(run.st, info, run.y, run.fy, n, solver, controller)
     stats["failing_agent"] = agent
     if has_denominator:
         i = int(np.argmin(diag[D_MIN]))
@@ -437,7 +437,7 @@ def derived_signals(kernels, controller: Controller, n: int, grid, out, st, p) -
     return t_out, states, {name: np.ascontiguousarray(signals_arr[:, k, :]) for k, name in enumerate(names)}
 
 
-def status_message(st, info, y, fy, n: int, solver: SolverOptions) -> tuple[str, str, int | None]:
+def status_message(st, info, y, fy, n: int, solver: SolverOptions, controller=None) -> tuple[str, str, int | None]:
     """(status, message, failing follower numbered from 1 or None) of a finished solve."""
     code = int(st[_solver.ST_STATUS])
     t = st[_solver.ST_T]
@@ -471,13 +471,25 @@ def status_message(st, info, y, fy, n: int, solver: SolverOptions) -> tuple[str,
         )
         return "singular", message, i + 1
     if code == _solver.DIVERGED:
-        size = np.maximum(np.abs(x), np.abs(v))
-        i = int(np.nanargmax(np.where(np.isfinite(size), size, np.inf)))
+        k = int(np.argmax(np.where(np.isfinite(y), np.abs(y), np.inf)))
+        label = None
+        if k >= 2 * n and controller is not None:
+            label = controller.state_label(k - 2 * n, n)
+        if k < 2 * n:
+            i, what = k % n, f"x_{k % n + 1}" if k < n else f"v_{k % n + 1}"
+        elif label is not None:
+            i, what = label[0], f"its controller state {label[1]}"
+        else:
+            i, what = -1, f"controller state {k - 2 * n}"
+        who = f"follower {i + 1}" if i >= 0 else "the closed loop"
         message = (
-            f"follower {i + 1} diverged: its state exceeded max_abs_state = {solver.max_abs_state:.3g} at t = "
-            f"{t:.6g} s (x_{i + 1} = {x[i]:.3g}, v_{i + 1} = {v[i]:.3g}), growing no faster than exponentially"
+            f"{who} diverged: {what} = {y[k]:.3g} exceeded max_abs_state = {solver.max_abs_state:.3g} at t = "
+            f"{t:.6g} s (x = {x[i]:.3g}, v = {v[i]:.3g}), growing no faster than exponentially"
+            if i >= 0
+            else f"{who} diverged: {what} = {y[k]:.3g} exceeded max_abs_state = {solver.max_abs_state:.3g} at "
+            f"t = {t:.6g} s, growing no faster than exponentially"
         )
-        return "diverged", message, i + 1
+        return "diverged", message, (i + 1 if i >= 0 else None)
     # STEP_TOO_SMALL: neither an escape nor a singular alpha-dot. Name the fastest follower.
     with np.errstate(invalid="ignore", divide="ignore"):
         scale = solver.atol + solver.rtol * np.abs(y)

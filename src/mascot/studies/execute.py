@@ -130,25 +130,49 @@ def run_chunk(task: dict) -> tuple[int, list[dict]]:
         solver=task["solver"],
         chunk_size=len(task["variations"]),
     )
-    checked = task.get("verify", [])
-    references = {}
-    if checked:
+    rows = [{k: v for k, v in row.items() if k != "run" and k not in variation}
+            for variation, row in zip(task["variations"], batch.rows, strict=True)]  # fmt: skip
+    base_rtol = task["solver"].rtol
+    values = {k: (rows[k], base_rtol) for k in range(len(rows))}
+    checks = {}
+    # Each round compares a run with the same run at tolerances / verify_factor; a run whose class
+    # changes is compared again one round tighter, and takes the values of the tolerance confirmed.
+    pending = list(task.get("verify", []))
+    for depth, solver in enumerate(task.get("verify_solvers", []), start=1):
+        if not pending:
+            break
         reference = simulate_batch(
             scenario.problem,
             scenario.controller,
-            [task["variations"][k] for k in checked],
+            [task["variations"][k] for k in pending],
             t0=scenario.t0,
             t1=task["t1"],
             saveat=task["saveat"],
-            solver=task["verify_solver"],
-            chunk_size=len(checked),
+            solver=solver,
+            chunk_size=len(pending),
         )
-        references = dict(zip(checked, reference.rows, strict=True))
-    rows = []
-    for k, (cols, variation, row) in enumerate(zip(task["columns"], task["variations"], batch.rows, strict=True)):
-        outcome = {k: v for k, v in row.items() if k != "run" and k not in variation}
-        rows.append({**cols, **outcome, **verification_columns(outcome, references.get(k))})
-    return task["index"], rows
+        still = []
+        for k, ref in zip(pending, reference.rows, strict=True):
+            ref = {key: v for key, v in ref.items() if key != "run" and key not in task["variations"][k]}
+            current, current_rtol = values[k]
+            check = verification_columns(current, ref)
+            check.update(rtol=current_rtol, reference_rtol=solver.rtol, verify_rounds=depth)
+            checks[k] = check
+            if not check["converged"]:
+                values[k] = (ref, solver.rtol)
+                still.append(k)
+        pending = still
+    out = []
+    for k, cols in enumerate(task["columns"]):
+        if k in checks and checks[k]["converged"]:
+            row, _ = values[k]  # the values of the tolerance that the next one confirms
+        else:
+            row = rows[k]  # not verified, or never confirmed (inconclusive): the run as asked
+        check = checks.get(k) or verification_columns(row, None)
+        if not check["converged"]:
+            check = {**check, "rtol": base_rtol}
+        out.append({**cols, **row, **check})
+    return task["index"], out
 
 
 # ------------------------------------------------------------------------------ executors
@@ -399,7 +423,11 @@ def run_sweep(
     todo, done_runs = [], 0
     base_toml = sweep.scenario.to_toml()
     verified = sweep.verified_runs
-    verify_solver = tightened(sweep.solver, sweep.settings.get("verify_factor", 100.0))
+    factor = sweep.settings.get("verify_factor", 100.0)
+    verify_solvers, solver = [], sweep.solver
+    for _ in range(sweep.settings.get("verify_rounds", 1)):
+        solver = tightened(solver, factor)
+        verify_solvers.append(solver)
     for k in range(chunks):
         lo, hi = k * size, min(sweep.runs, (k + 1) * size)
         if _part_done(_part_path(out, k), sweep.fingerprint, range(lo, hi)):
@@ -416,7 +444,7 @@ def run_sweep(
                 "variations": sweep.variations[lo:hi],
                 "columns": sweep.columns[lo:hi],
                 "verify": [k - lo for k in range(lo, hi) if k in verified],
-                "verify_solver": verify_solver,
+                "verify_solvers": verify_solvers,
             }
         )
     computed = 0

@@ -16,6 +16,7 @@ and seeded random draws from stated distributions. The runs are their product, i
     # verify = "all"               # re-run every run (or an integer: a seeded sample) at rtol/100
     # verify_seed = 0
     # verify_factor = 100.0
+    # verify_rounds = 2            # a run whose class changes is compared again, one round tighter
 
     [grid]                         # every combination; a value is a number or one per agent
     "controller.rho1" = [10.0, 50.0]
@@ -75,6 +76,7 @@ TOP_KEYS = (
     "verify",
     "verify_seed",
     "verify_factor",
+    "verify_rounds",
     "grid",
     "random",
 )
@@ -186,6 +188,7 @@ class Sweep:
             "fingerprint": self.fingerprint,
             "verify": self.settings.get("verify", False),
             "verify_factor": self.settings.get("verify_factor", 100.0),
+            "verify_rounds": self.settings.get("verify_rounds", 1),
         }
 
 
@@ -367,7 +370,11 @@ def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = Fal
         "verify": _verify(r, raw.get("verify", False)),
         "verify_seed": r.integer(raw.get("verify_seed", 0), "verify_seed", minimum=0),
         "verify_factor": r.number(raw.get("verify_factor", 100.0), "verify_factor", positive=True),
+        "verify_rounds": r.integer(raw.get("verify_rounds", 2), "verify_rounds", minimum=1),
     }
+    if settings["verify_rounds"] > 3:
+        r.fail("verify_rounds", f"at most 3 (each round divides the tolerances by verify_factor again), got "
+               f"{settings['verify_rounds']}")  # fmt: skip
     for key in ("rtol", "atol"):
         if key in raw:
             settings[key] = r.number(raw[key], key, positive=True)
