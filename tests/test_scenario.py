@@ -253,6 +253,13 @@ def test_run_file_then_from_result_gives_identical_signals(tmp_path):
         assert a.attrs["scenario_toml"] == b.attrs["scenario_toml"]
         assert a.attrs["mascot_version"] == mascot.__version__
     assert json.loads((tmp_path / "a" / "metrics.json").read_text())["status"] == "success"
+    # A recorded scenario edited after the run would not repeat it: refused, not run silently.
+    with xr.open_dataset(tmp_path / "a" / "results.nc") as a:
+        edited = a.load()
+    edited.attrs["scenario_toml"] = edited.attrs["scenario_toml"].replace("t1 = 2.0", "t1 = 1.0")
+    edited.to_netcdf(tmp_path / "edited.nc")
+    assert main(["run", "--from-result", str(tmp_path / "edited.nc"), "--out", str(tmp_path / "c")]) == 2
+    assert not (tmp_path / "c").exists()
 
 
 def test_python_hook_needs_allow_python(tmp_path, capsys):

@@ -4,6 +4,10 @@ Simulate, check and compare distributed adaptive controllers of uncertain nonlin
 leader-follower multi-agent systems with unknown control directions and actuator faults.
 """
 
+from ._cache import ensure_writable_numba_cache
+
+ensure_writable_numba_cache()  # before numba is imported: it reads NUMBA_CACHE_DIR once
+
 from .cases import case1, case2, paper_controller
 from .control import (
     Controller,

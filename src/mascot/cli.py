@@ -69,7 +69,8 @@ def run_scenario(
     repeated at rtol and atol / 100, and the tables show the digits that this confirms.
     """
     problem, controller = scenario.problem, scenario.controller
-    metadata = {"scenario_toml": scenario.to_toml(), "mascot_version": __version__}
+    text = scenario.to_toml()
+    metadata = {"scenario_toml": text, "scenario_sha256": _sha256(text), "mascot_version": __version__}
     result = simulate(
         problem,
         controller,
@@ -110,6 +111,12 @@ def run_scenario(
     return report
 
 
+def _sha256(text: str) -> str:
+    import hashlib
+
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 def scenario_from_result(path: Path, *, allow_python: bool = False) -> Scenario:
     """The scenario recorded in a results.nc written by ``mascot run`` or ``reproduce``."""
     import xarray as xr
@@ -121,9 +128,17 @@ def scenario_from_result(path: Path, *, allow_python: bool = False) -> Scenario:
         raise ScenarioError(f"{path}: cannot read as NetCDF: {exc}") from None
     if "scenario_toml" not in attrs:
         raise ScenarioError(f"{path}: records no scenario (it was not written by mascot run or reproduce)")
+    text = attrs["scenario_toml"]
+    if not isinstance(text, str):
+        raise ScenarioError(f"{path}: the recorded scenario is not text (got {type(text).__name__})")
+    if "scenario_sha256" in attrs and attrs["scenario_sha256"] != _sha256(text):
+        raise ScenarioError(
+            f"{path}: the recorded scenario was changed after the run (its checksum does not match), so this "
+            "would not repeat it; save the scenario to a file and use mascot run FILE"
+        )
     if attrs.get("mascot_version") != __version__:
         print(f"note: {path} was written by mascot {attrs.get('mascot_version')}, this is {__version__}")
-    return loads_scenario(attrs["scenario_toml"], source=f"{path} (recorded scenario)", allow_python=allow_python)
+    return loads_scenario(text, source=f"{path} (recorded scenario)", allow_python=allow_python)
 
 
 def run_comparison(
@@ -169,7 +184,7 @@ def run_comparison(
     text = comparison_markdown(rows, title=f"Comparison on {LABELS.get(case, case)}")
     runs = "\n".join(
         f"- {SCHEME_LABELS.get(n, n)}: **{r.status}** ({r.message})"
-        + ("" if r.verification is None else f"; {r.verification.summary()}")
+        + ("" if r.verification is None or not r.converged else f"; {r.verification.summary()}")
         for n, r in results.items()
     )
     text += "\n" + runs + "\n" + (f"\n{note}\n" if note else "")

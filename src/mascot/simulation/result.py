@@ -158,6 +158,10 @@ class Verification:
     def summary(self) -> str:
         """One line: converged or not, and the largest relative change."""
         finite = {k: c[2] for k, c in self.changes.items() if np.isfinite(c[2])}
+        for name, values in self.agent_changes.items():
+            for i, change in enumerate(values):
+                if np.isfinite(change):
+                    finite[f"{name} of follower {i + 1}"] = change
         worst = max(finite, key=finite.get) if finite else None
         verdict = "converged" if self.converged else "UNCONVERGED"
         tail = f"; largest relative change {finite[worst]:.2g} ({worst})" if worst else ""
