@@ -112,6 +112,8 @@ MALFORMED = [
     (variant("agents.f", ["x"]), r"agents\.f: expected one expression per agent \(2\), got 1"),
     (variant("fault.omega", "0.5 + sin(t)"), r"fault: omega: must be finite and > 0 for all t; .* at t = "),
     (variant("fault.k", 1.0), r"fault\.k: unknown key"),
+    # Python reads identifiers in NFKC form: "𝐱" would silently be the variable x.
+    ({**variant("agents.parameters", {"𝐱": 1.0}), "name": "t"}, r"parameter name '𝐱' is read by Python as 'x'"),
     # Sizes and shapes are checked where the file is read, not deep inside a solve.
     (variant("agents.x0", 10**400), r"agents\.x0: does not fit a float64 \(an integer of 401 digits\)"),
     (variant("solver", {"max_steps": 2**70}), r"solver\.max_steps: must be at most 9,223,372,036,854,775,807"),
@@ -260,6 +262,22 @@ def test_run_file_then_from_result_gives_identical_signals(tmp_path):
     edited.to_netcdf(tmp_path / "edited.nc")
     assert main(["run", "--from-result", str(tmp_path / "edited.nc"), "--out", str(tmp_path / "c")]) == 2
     assert not (tmp_path / "c").exists()
+
+
+def test_a_hook_that_is_not_a_python_function_is_refused():
+    data = variant("agents.g", {"python": "numpy:sin"})
+    with pytest.raises(ScenarioError, match=r"agents\.g\.python: 'numpy:sin' is a ufunc, not a Python function"):
+        loads_scenario(tomli_w.dumps(data), source="s.toml", allow_python=True)
+
+
+def test_a_user_scenario_named_like_a_paper_case_gets_no_paper_figure_numbers(tmp_path):
+    data = {**BASE, "name": "case2"}
+    path = tmp_path / "case2.toml"
+    path.write_text(tomli_w.dumps(data))
+    assert main(["run", str(path), "--out", str(tmp_path / "o"), "--no-progress", "--t1", "1"]) == 0
+    names = {p.name for p in (tmp_path / "o").iterdir()}
+    assert "fig01_x.png" in names and not any(n.startswith("fig10") for n in names)
+    assert (tmp_path / "o" / "summary.md").read_text().startswith("# case2")
 
 
 def test_python_hook_needs_allow_python(tmp_path, capsys):

@@ -84,16 +84,20 @@ def run_scenario(
     )
     out.mkdir(parents=True, exist_ok=True)
     name = scenario.name
+    # The paper's figure numbers, titles and units only for the paper's own problem, not for
+    # any scenario that happens to be called case1 or case2.
+    paper = name if is_paper_problem(scenario) else None
     figures = paper_figures(
         result,
         out,
-        first_number=FIRST_FIGURE.get(name, 1),
-        label=LABELS.get(name, name),
+        first_number=FIRST_FIGURE.get(paper, 1),
+        label=LABELS.get(paper, name),
         formats=formats,
-        units=UNITS.get(name),
+        units=UNITS.get(paper),
     )
     report = {
         "case": name,
+        "paper_case": paper is not None,
         "controller": controller.describe(),
         "alpha_dot": scenario.settings["controller"].get("alpha_dot"),
         "status": result.status,
@@ -115,6 +119,14 @@ def _sha256(text: str) -> str:
     import hashlib
 
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def is_paper_problem(scenario: Scenario) -> bool:
+    """The scenario's agents, graph, leader and fault are those of the shipped case of its name."""
+    if scenario.name not in BUILTIN:
+        return False
+    shipped = builtin_scenario(scenario.name).settings
+    return all(scenario.settings.get(k) == shipped.get(k) for k in ("agents", "graph", "leader", "fault"))
 
 
 def scenario_from_result(path: Path, *, allow_python: bool = False) -> Scenario:
@@ -203,7 +215,7 @@ def summary_markdown(report: dict) -> str:
     tolerances = f" (rtol {solver['rtol']:g}, atol {solver['atol']:g})" if solver else ""
     check = report.get("verification")
     lines = [
-        f"# {LABELS.get(report['case'], report['case'])}{mode}",
+        f"# {LABELS.get(report['case'], report['case']) if report.get('paper_case', True) else report['case']}{mode}",
         "",
         f"Status: **{report['status']}** ({report['message']}); "
         f"{report['solver_stats']['steps']} steps{tolerances}, solve {report['solver_stats']['solve_time_s']:.3f} s.",

@@ -13,6 +13,7 @@ from __future__ import annotations
 import difflib
 import importlib
 import tomllib
+import types
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -257,6 +258,10 @@ def _python_hook(r: _Reader, target, path: str, allow_python: bool):
         r.fail(f"{path}.python", f"cannot load {target!r}: {exc}")
     if not callable(func):
         r.fail(f"{path}.python", f"{target!r} is not callable")
+    if not isinstance(getattr(func, "py_func", func), types.FunctionType):
+        # A NumPy ufunc, a class or a builtin: numba cannot compile it as a plant function, and
+        # np.sin(x, v) would even write into v (its second argument is ``out``).
+        r.fail(f"{path}.python", f"{target!r} is a {type(func).__name__}, not a Python function (def ...)")
     return func
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ast
 import difflib
+import unicodedata
 from collections.abc import Mapping
 
 import numpy as np
@@ -220,6 +221,10 @@ def compile_expression(
     for name in parameters:
         if name in variables or name in FUNCTIONS or name in CONSTANTS or not name.isidentifier():
             raise ExpressionError(f"parameter name {name!r} is reserved or not a name")
+        # Python reads identifiers in NFKC form: a parameter "𝐱" would be the variable x in the text.
+        if unicodedata.normalize("NFKC", name) != name:
+            normal = unicodedata.normalize("NFKC", name)
+            raise ExpressionError(f"parameter name {name!r} is read by Python as {normal!r}; use {normal!r} itself")
     args = ", ".join(variables)
     if isinstance(text, list):
         if n is None or len(text) != n:
