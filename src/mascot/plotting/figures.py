@@ -74,7 +74,25 @@ def plot_signal(result: SimulationResult, name: str, ax=None, *, title: str | No
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8, ncols=2)
     ax.set_xlim(result.t[0], result.t[-1])
+    _note_true_peak(result, name, values, ax)
     return ax
+
+
+def _note_true_peak(result: SimulationResult, name: str, values: np.ndarray, ax) -> None:
+    """Say so on the figure when the solution peaks higher between the plotted output times."""
+    extrema = result.extrema
+    if extrema is None or name not in extrema.peak or not values.size:
+        return
+    peak = extrema.peak[name]
+    i = int(np.argmax(peak))
+    shown = float(np.nanmax(np.abs(values)))
+    if not peak[i] > 1.05 * shown:
+        return
+    text = (
+        f"peak |{name}| over every solver step: {peak[i]:.3g} (follower {i + 1}, t = "
+        f"{extrema.peak_time[name][i]:.4g} s); the plotted output grid reaches {shown:.3g}"
+    )
+    ax.text(0.99, 0.02, text, transform=ax.transAxes, ha="right", va="bottom", fontsize=7, color="0.25")
 
 
 def paper_figures(
