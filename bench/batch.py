@@ -1,16 +1,18 @@
 """Benchmark: the 256 sign patterns of Case 1's (a_i1, a_i2), on all cores against one.
 
-Run by hand: ``python bench/batch.py [--threads]``. Runs the built-in direction study
-(``mascot sweep directions-case1``: 30 s each, RK45 rtol 1e-6, max_steps 200,000) in worker
-processes, first with one per core and then with one, each into a fresh folder, and prints a
-table and, as its last line, ``speedup: <1-worker time / all-workers time>``. ``--threads`` also
-times ``simulate_batch`` (numba threads in one process) both ways.
+Run by hand: ``python bench/batch.py [--threads]``. Runs the runs of the built-in direction study
+(``mascot sweep directions-case1``: 30 s each) at RK45 rtol 1e-6, atol 1e-9, without its
+verification (a throughput measure, not the study itself), in worker processes, first with one
+per core and then with one, each into a fresh folder, and prints a table and, as its last line,
+``speedup: <1-worker time / all-workers time>``. ``--threads`` also times ``simulate_batch``
+(numba threads in one process) both ways.
 """
 
 from __future__ import annotations
 
 import argparse
 import collections
+import dataclasses
 import os
 import tempfile
 import time
@@ -22,10 +24,17 @@ import mascot
 from mascot.studies import builtin_sweep, read_table, run_sweep
 
 
+def bench_sweep():
+    """The direction study's runs at rtol 1e-6, unverified."""
+    sweep = builtin_sweep("directions-case1")
+    settings = {**sweep.settings, "verify": False, "rtol": 1e-6, "atol": 1e-9}
+    return dataclasses.replace(sweep, settings=settings)
+
+
 def sweep_time(workers: int) -> tuple[float, object]:
     with tempfile.TemporaryDirectory() as folder:
         start = time.perf_counter()
-        outcome = run_sweep(builtin_sweep("directions-case1"), folder, workers=workers, progress=False)
+        outcome = run_sweep(bench_sweep(), folder, workers=workers, progress=False)
         seconds = time.perf_counter() - start
         assert outcome.complete
         return seconds, read_table(folder)
@@ -46,7 +55,7 @@ def main() -> None:
     rows.append((f"mascot sweep, {cores} worker processes", all_cores))
     rows.append(("mascot sweep, 1 worker process", one_core))
     if args.threads:
-        sweep = builtin_sweep("directions-case1")
+        sweep = bench_sweep()
         for count in (numba.config.NUMBA_NUM_THREADS, 1):
             numba.set_num_threads(count)
             start = time.perf_counter()
@@ -54,7 +63,7 @@ def main() -> None:
             rows.append((f"simulate_batch, {count} numba thread(s)", time.perf_counter() - start))
     statuses = collections.Counter(table["status"])
     steps = int(np.sum(table["steps"]))
-    print("Case 1, 256 sign patterns of (a_i1, a_i2), 30 s each, RK45 rtol 1e-6, max_steps 200,000")
+    print("Case 1, 256 sign patterns of (a_i1, a_i2), 30 s each, RK45 rtol 1e-6, max_steps 3,000,000, unverified")
     print()
     print("| execution | wall time (s) |")
     print("|---|---|")

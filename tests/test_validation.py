@@ -92,7 +92,7 @@ def test_solver_option_errors():
         SolverOptions(method="Euler")
     with pytest.raises(ValueError, match=r"^rtol: must be > 0"):
         SolverOptions(rtol=0.0)
-    with pytest.raises(ValueError, match=r"^max_steps: expected an integer >= 0"):
+    with pytest.raises(ValueError, match=r"^max_steps: expected an integer in \[0, 2\^63 - 1\]"):
         SolverOptions(max_steps=-1)
 
 

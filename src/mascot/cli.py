@@ -481,6 +481,10 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as exc:
         print(f"mascot: error: {exc}", file=sys.stderr)
         return 2
+    except (ValueError, TypeError) as exc:
+        # The API's own checks ("saveat: ... the limit is ..."): one line, the field first.
+        print(f"mascot: error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)
+        return 2
 
 
 def run_direction_study(out: Path, *, formats: tuple[str, ...] = ("png",), progress: bool = True, workers=None):

@@ -124,6 +124,7 @@ def simulate(
     verify_factor: float = 100.0,
     verify_rtol: float = 1e-2,
     max_output_times: int = MAX_OUTPUT_TIMES,
+    max_output_bytes: float = 4 * 2**30,
 ) -> SimulationResult:
     """Integrate the closed loop of ``problem`` under ``controller`` from t0 to t1.
 
@@ -150,8 +151,9 @@ def simulate(
         Solve again with rtol and atol divided by ``verify_factor`` and attach the comparison
         (``result.verification``): the run is *converged* when the status is the same and every
         metric of ``tracking_metrics`` changes by at most ``verify_rtol`` (relative).
-    max_output_times : int
-        Refuse a ``saveat`` that would save more output times than this (memory).
+    max_output_times, max_output_bytes : int, float
+        Refuse a ``saveat`` that would save more output times, or hold more bytes of saved
+        trajectories, than this (4 GiB by default).
 
     Returns
     -------
@@ -171,6 +173,7 @@ def simulate(
     if t1 <= t0:
         raise ValueError(f"t1: must be greater than t0 = {t0}, got {t1}")
     grid = _grid(t0, t1, saveat, max_output_times)
+    _check_output_memory(grid.size, problem, controller, max_output_bytes)
 
     start = time.perf_counter()
     kernel = _kernel_for(controller, problem.n, solver)
@@ -236,6 +239,18 @@ def simulate(
     if throw and not result.success:
         raise SimulationError(result.message, result)
     return result
+
+
+def _check_output_memory(points: int, problem: Problem, controller: Controller, limit: float) -> None:
+    """The saved states, signals and envelopes of ``points`` output times must fit ``limit`` bytes."""
+    n = problem.n
+    per_point = 2 * (2 * n + controller.state_size(n)) + (len(signal_names(controller)) + 8) * n
+    needed = 8.0 * points * per_point
+    if needed > limit:
+        raise ValueError(
+            f"saveat: {points:,} output times of {n} agents would hold about {needed / 2**30:.3g} GiB of "
+            f"trajectories; the limit is {limit / 2**30:.3g} GiB (a coarser saveat, or max_output_bytes)"
+        )
 
 
 def tightened(solver: SolverOptions, factor: float) -> SolverOptions:
