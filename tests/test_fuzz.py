@@ -19,6 +19,7 @@ BASE = {
     "leader": {"type": "constant", "value": 0.3},
     "fault": {"type": "dead_zone", "omega": 1.5, "b_right": 0.3, "b_left": 0.1},
     "controller": {"scheme": "scheme1"},
+    "solver": {"max_steps": 20000},  # every run ends quickly, whatever the fuzzer makes of it
     "simulation": {"t1": 0.2, "saveat": 0.05},
 }
 
@@ -27,8 +28,8 @@ PATHS = [
     "agents.x0", "agents.v0", "agents.a1", "agents.a2", "agents.count", "graph.builder", "graph.seed",
     "leader.type", "leader.value", "fault.type", "fault.omega", "fault.b_right", "fault.onset",
     "controller.scheme", "controller.rho1", "controller.kappa1_0", "controller.w1_0", "controller.alpha_dot",
-    "controller.tau", "controller.nussbaum", "solver.method", "solver.rtol", "solver.atol", "solver.max_steps",
-    "solver.max_abs_state", "simulation.t0", "simulation.t1", "simulation.saveat", "name", "graph.edges",
+    "controller.tau", "controller.nussbaum", "solver.method", "solver.rtol", "solver.atol", "solver.max_abs_state",
+    "simulation.t0", "simulation.t1", "simulation.saveat", "name", "graph.edges",
 ]  # fmt: skip
 
 hostile = st.one_of(

@@ -132,7 +132,10 @@ def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_s
         if max_steps > 0 and steps >= max_steps:
             status = MAX_STEPS
             break
-        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+        # Ten spacings of t, but never of a t below 1e-3 t_end: near t = 0 the spacing is 5e-324 and
+        # a run whose derivatives are enormous from the start would crawl on 1e-21 s steps for ever.
+        t_scale = max(abs(t), 1e-3 * abs(t_end))
+        min_step = 10.0 * abs(np.nextafter(t_scale, np.inf) - t_scale)
         rejected_here = False
         while True:
             # Written so that a NaN step (a non-finite error estimate) also stops.

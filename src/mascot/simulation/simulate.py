@@ -512,7 +512,8 @@ def status_message(st, info, y, fy, n: int, solver: SolverOptions, controller=No
     per_agent = np.fmax(rate[:n], rate[n : 2 * n])
     i = int(np.argmax(np.where(np.isfinite(per_agent), per_agent, np.inf)))
     message = (
-        f"the step size collapsed (below 10 floating-point spacings of t) at t = {t:.6g} s with every state "
+        f"the step size collapsed (below 10 floating-point spacings of t, or of t1/1000 near t = 0) at "
+        f"t = {t:.6g} s with every state "
         f"bounded and no singular alpha-dot: stiff dynamics, a discontinuity or a non-finite right-hand side; "
         f"fastest follower {i + 1} (x' = {fy[i]:.3g}, v' = {fy[n + i]:.3g})"
     )
