@@ -107,3 +107,18 @@ def test_time_varying_dead_zone_tracks():
     dz = DeadZone(compile_expression("1.5 + 0.5*sin(t)", ("t",)), 0.3, 0.1, onset=2.0)
     r = mascot.simulate(replace(mascot.case1(), actuator=dz), mascot.paper_controller(), t1=30.0, saveat=0.05)
     assert r.success and np.all(max_error_after(r, t_start=10.0) < 0.02)
+
+
+def test_time_varying_fault_parameters_are_checked_every_millisecond_of_the_horizon():
+    from dataclasses import replace
+
+    from mascot.problem import compile_expression
+
+    # Negative for 0.1 s in every 0.2 s: sampled every 0.1 s on [0, 100] s it looked positive.
+    with pytest.raises(ValueError, match=r"omega: must be finite and > 0 for all t"):
+        mascot.DeadZone(omega=compile_expression("1 + 2*sin(31.4159*t)", ("t",)), b_right=0.3, b_left=0.1)
+    # Positive on [0, 100] s, zero at t = 300 s: refused by the solve that would reach it.
+    late = mascot.DeadZone(omega=compile_expression("1.5 - t/200", ("t",)), b_right=0.3, b_left=0.1)
+    problem = replace(mascot.case1(), actuator=late)
+    with pytest.raises(ValueError, match=r"^fault: omega: .* is 0 at t = 300 .*every 1 ms of the horizon"):
+        mascot.simulate(problem, mascot.paper_controller(), t1=400.0, saveat=1.0)

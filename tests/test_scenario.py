@@ -264,6 +264,15 @@ def test_run_file_then_from_result_gives_identical_signals(tmp_path):
     assert not (tmp_path / "c").exists()
 
 
+def test_a_fault_parameter_is_checked_over_the_scenario_horizon():
+    data = variant("fault.omega", "1.5 - t/200")
+    data["simulation"] = {"t1": 400.0, "saveat": 1.0}
+    with pytest.raises(ScenarioError, match=r"s\.toml: fault: omega: .* is 0 at t = 300 \(checked every 1 ms"):
+        loads_scenario(tomli_w.dumps(data), source="s.toml")
+    data["simulation"] = {"t1": 200.0, "saveat": 1.0}
+    assert loads_scenario(tomli_w.dumps(data), source="s.toml").t1 == 200.0
+
+
 def test_a_hook_that_is_not_a_python_function_is_refused():
     data = variant("agents.g", {"python": "numpy:sin"})
     with pytest.raises(ScenarioError, match=r"agents\.g\.python: 'numpy:sin' is a ufunc, not a Python function"):

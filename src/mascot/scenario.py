@@ -542,6 +542,10 @@ def loads_scenario(text: str, *, source: str = "<string>", allow_python: bool = 
     except (ValueError, TypeError) as exc:
         r.fail("graph", str(exc))
     _check_controller_fits(r, controller, problem)
+    try:
+        fault.check_horizon(sim["t0"], sim["t1"])
+    except ValueError as exc:
+        r.fail("fault", f"{exc} (checked every 1 ms of the horizon)")
     settings = {
         "name": name,
         "agents": agents_out,

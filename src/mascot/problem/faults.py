@@ -20,8 +20,10 @@ from .expressions import Expression
 
 __all__ = ["Actuator", "NoFault", "DeadZone", "Saturation", "LossOfEffectiveness", "Bias"]
 
-# Times on which time-varying parameters are checked when the fault is built (s).
-CHECK_TIMES = np.linspace(0.0, 100.0, 1001)
+# Times on which time-varying parameters are checked when the fault is built (s); ``simulate``
+# checks again every CHECK_STEP over its own horizon.
+CHECK_TIMES = np.linspace(0.0, 100.0, 100_001)
+CHECK_STEP = 1e-3
 
 
 class Actuator:
@@ -46,16 +48,28 @@ class Actuator:
             if isinstance(value, Expression):
                 if value.variables != ("t",):
                     raise ValueError(f"{name}: a time-varying parameter must be an expression of t")
-                samples = np.broadcast_to(np.asarray(value(CHECK_TIMES), dtype=float), CHECK_TIMES.shape)
-                bad = ~np.isfinite(samples) | ((samples <= 0) if name in self._positive else False)
-                if np.any(bad):
-                    k = int(np.argmax(bad))
-                    need = "finite and > 0" if name in self._positive else "finite"
-                    raise ValueError(
-                        f"{name}: must be {need} for all t; {value.text!r} is {samples[k]:g} at t = {CHECK_TIMES[k]:g}"
-                    )
             else:
                 finite_scalar(name, value, positive_only=name in self._positive)
+        self._check_times(CHECK_TIMES)
+
+    def check_horizon(self, t0: float, t1: float) -> None:
+        """Every time-varying parameter is valid every CHECK_STEP s on [t0, t1] (ValueError if not)."""
+        times = np.linspace(t0, t1, int(min(np.ceil((t1 - t0) / CHECK_STEP), 10_000_000)) + 1)
+        self._check_times(times)
+
+    def _check_times(self, times: np.ndarray) -> None:
+        for name in self._params:
+            value = getattr(self, name)
+            if not isinstance(value, Expression):
+                continue
+            samples = np.broadcast_to(np.asarray(value(times), dtype=float), times.shape)
+            bad = ~np.isfinite(samples) | ((samples <= 0) if name in self._positive else False)
+            if np.any(bad):
+                k = int(np.argmax(bad))
+                need = "finite and > 0" if name in self._positive else "finite"
+                raise ValueError(
+                    f"{name}: must be {need} for all t; {value.text!r} is {samples[k]:g} at t = {times[k]:g}"
+                )
 
     def _values(self, t: float) -> dict[str, float]:
         out = {}

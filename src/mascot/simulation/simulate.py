@@ -174,6 +174,10 @@ def simulate(
         raise ValueError(f"t1: must be greater than t0 = {t0}, got {t1}")
     grid = _grid(t0, t1, saveat, max_output_times)
     _check_output_memory(grid.size, problem, controller, max_output_bytes)
+    try:
+        problem.actuator.check_horizon(t0, t1)
+    except ValueError as exc:
+        raise ValueError(f"fault: {exc} (checked every 1 ms of the horizon)") from None
 
     start = time.perf_counter()
     kernel = _kernel_for(controller, problem.n, solver)

@@ -394,6 +394,10 @@ def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = Fal
             where, f"the output step {settings.get('saveat', scenario.saveat):g} s exceeds the horizon {horizon:g} s"
         )
     _check_output_times(r, "saveat" if "saveat" in raw else "t1", horizon, settings.get("saveat", scenario.saveat))
+    try:
+        scenario.problem.actuator.check_horizon(scenario.t0, scenario.t0 + horizon)
+    except ValueError as exc:
+        r.fail("t1", f"the base's fault over this horizon: {exc}")
     grid = _grid(r, raw.get("grid", {}), scenario)
     settings["grid"] = grid
     random, dists = ({"draws": 1, "seed": 0, "vary": {}}, {})
