@@ -123,3 +123,21 @@ def test_objects_are_immutable():
         a.a1 = 2.0
     with pytest.raises(ValueError):
         a.x0[0] = 1.0
+
+
+def test_numba_cache_falls_back_to_a_temporary_folder(monkeypatch, tmp_path):
+    """A read-only install and an unwritable home: numba gets a cache folder of mascot's own."""
+    import tempfile
+
+    from mascot import _cache
+
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setattr(tempfile, "gettempdir", lambda: str(tmp_path))
+    monkeypatch.setattr(_cache, "_writable", lambda folder: str(folder).startswith(str(tmp_path)))
+    _cache.ensure_writable_numba_cache()
+    import os
+
+    assert os.environ["NUMBA_CACHE_DIR"].startswith(str(tmp_path / "mascot-numba-"))
+    monkeypatch.setenv("NUMBA_CACHE_DIR", "/somewhere/else")
+    _cache.ensure_writable_numba_cache()
+    assert os.environ["NUMBA_CACHE_DIR"] == "/somewhere/else"  # a user's choice is kept

@@ -73,7 +73,8 @@ def plot_signal(result: SimulationResult, name: str, ax=None, *, title: str | No
     ax.set_title(title or default_title)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8, ncols=2)
-    ax.set_xlim(result.t[0], result.t[-1])
+    if result.t.size > 1:
+        ax.set_xlim(result.t[0], result.t[-1])
     _note_true_peak(result, name, values, ax)
     return ax
 
@@ -81,7 +82,7 @@ def plot_signal(result: SimulationResult, name: str, ax=None, *, title: str | No
 def _note_true_peak(result: SimulationResult, name: str, values: np.ndarray, ax) -> None:
     """Say so on the figure when the solution peaks higher between the plotted output times."""
     extrema = result.extrema
-    if extrema is None or name not in extrema.peak or not values.size:
+    if extrema is None or name not in extrema.peak or not np.isfinite(values).any():
         return
     peak = extrema.peak[name]
     i = int(np.argmax(peak))
