@@ -137,7 +137,8 @@ def scenario_from_result(path: Path, *, allow_python: bool = False) -> Scenario:
         with xr.open_dataset(path) as ds:
             attrs = dict(ds.attrs)
     except (OSError, ValueError) as exc:
-        raise ScenarioError(f"{path}: cannot read as NetCDF: {exc}") from None
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ScenarioError(f"{path}: cannot read as NetCDF: {reason}") from None
     if "scenario_toml" not in attrs:
         raise ScenarioError(f"{path}: records no scenario (it was not written by mascot run or reproduce)")
     text = attrs["scenario_toml"]

@@ -521,6 +521,8 @@ def status_message(st, info, y, fy, n: int, solver: SolverOptions, controller=No
         f"bounded and no singular alpha-dot: stiff dynamics, a discontinuity or a non-finite right-hand side; "
         f"fastest follower {i + 1} (x' = {fy[i]:.3g}, v' = {fy[n + i]:.3g})"
     )
+    if solver.rtol < 100 * np.finfo(float).eps:
+        message += f"; rtol = {solver.rtol:g} is below 100 x machine epsilon, which no float64 step can meet"
     return "step_too_small", message, i + 1
 
 
