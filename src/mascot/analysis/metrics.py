@@ -268,8 +268,8 @@ def tracking_metrics(result: SimulationResult, *, t_settle: float = 10.0, band: 
         Band of the settling time.
 
     Returns ``{"agents": [{metric: value} per agent], "overall": {metric: value}, "status": ...}``;
-    ``describe_metric(name)`` says what each metric is (extrema over every accepted solver step,
-    integrals over the output grid).
+    ``describe_metric(name)`` says what each metric is (extrema and integrals over every accepted
+    solver step; ``peak_abs_u_on_grid`` and ``rms_dx_last_third`` over the output grid).
     """
     if not isinstance(result, SimulationResult):
         raise TypeError(f"result: expected a SimulationResult, got {type(result).__name__}")

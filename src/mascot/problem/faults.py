@@ -54,6 +54,8 @@ class Actuator:
 
     def check_horizon(self, t0: float, t1: float) -> None:
         """Every time-varying parameter is valid every CHECK_STEP s on [t0, t1] (ValueError if not)."""
+        if not any(isinstance(getattr(self, name), Expression) for name in self._params):
+            return  # constant parameters were checked when the fault was built
         times = np.linspace(t0, t1, int(min(np.ceil((t1 - t0) / CHECK_STEP), 10_000_000)) + 1)
         self._check_times(times)
 

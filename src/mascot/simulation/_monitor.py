@@ -106,20 +106,19 @@ def record_step(t_new, y_new, slot, mon):
             if a > peak[r, i]:
                 peak[r, i] = a
                 peak_t[r, i] = t_new
-    if integrand_rows.size == 2:
-        half = 0.5 * (t_new - info[I_T_PREVIOUS])
-        t_old = info[I_T_PREVIOUS]
-        for i in range(n):
-            e_old = abs(previous[0, i])
-            e_new = abs(sig[integrand_rows[0], i])
-            u_old = previous[1, i]
-            u_new = sig[integrand_rows[1], i]
-            integrals[IAE, i] += half * (e_old + e_new)
-            integrals[ISE, i] += half * (e_old * e_old + e_new * e_new)
-            integrals[ITAE, i] += half * (t_old * e_old + t_new * e_new)
-            integrals[ENERGY, i] += half * (u_old * u_old + u_new * u_new)
-            previous[0, i] = e_new
-            previous[1, i] = u_new
+    t_old = info[I_T_PREVIOUS]
+    half = 0.5 * (t_new - t_old)
+    for i in range(n):
+        e_old = abs(previous[0, i])
+        e_new = abs(sig[integrand_rows[0], i])
+        u_old = previous[1, i]
+        u_new = sig[integrand_rows[1], i]
+        integrals[IAE, i] += half * (e_old + e_new)
+        integrals[ISE, i] += half * (e_old * e_old + e_new * e_new)
+        integrals[ITAE, i] += half * (t_old * e_old + t_new * e_new)
+        integrals[ENERGY, i] += half * (u_old * u_old + u_new * u_new)
+        previous[0, i] = e_new
+        previous[1, i] = u_new
     info[I_T_PREVIOUS] = t_new
     if t_new - info[I_CP_NEW_T] >= info[I_CP_SPACING]:
         info[I_CP_OLD_T] = info[I_CP_NEW_T]

@@ -19,7 +19,8 @@ import math
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _dop853
 
-from ._monitor import (  # noqa: F401  (status codes, read by the generated module)
+# The status codes, read by the generated module, and the watch functions ``advance`` calls.
+from ._monitor import (  # noqa: F401
     DIVERGED,
     ESCAPED,
     MAX_STEPS,
@@ -103,8 +104,8 @@ def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_s
     ``out[k]`` receives the state at ``grid[k]`` for every grid time passed. ``tab`` is the
     tuple returned by ``tableau``; DOP853 is recognised by its 12 stages. ``mon`` is what
     ``_monitor.record_step`` watches; its first entry receives the signals of every trial step.
-    A step size that is not finite, or that falls below 10 spacings of t, stops the solve, and
-    ``_monitor.classify_failure`` names the stop.
+    A step size that is not finite, or that falls below 10 spacings of max(|t|, t_end/1000),
+    stops the solve, and ``_monitor.classify_failure`` names the stop.
     """
     a, b, c, e, e3, e5, err_order = tab
     sig = mon[0]

@@ -180,11 +180,12 @@ def simulate(
         raise ValueError(f"fault: {exc} (checked every 1 ms of the horizon)") from None
 
     start = time.perf_counter()
-    kernel = _kernel_for(controller, problem.n, solver)
-    schedule = problem.actuator.schedule()
-    kernels = plant_kernels(problem.agents, kernel, schedule, len(controller.pack(problem)))
+    p = pack(problem, controller)
+    kernels = plant_kernels(
+        problem.agents, _kernel_for(controller, problem.n, solver), problem.actuator.schedule(), len(p[1])
+    )
     try:
-        run = start_run(problem, controller, kernels, grid, t0, t1)
+        run = start_run(problem, controller, kernels, grid, t0, t1, p)
     except numba.core.errors.NumbaError as exc:
         # numba's report is long; its first line that is not pipeline context says what is wrong.
         lines = [line for line in str(exc).splitlines() if line.strip()]
@@ -327,11 +328,13 @@ class _Run:
     finite: bool
 
 
-def start_run(problem: Problem, controller: Controller, kernels, grid: np.ndarray, t0: float, t1: float) -> _Run:
-    """Pack, set the initial state (filters included) and the solver's watch of one run."""
+def start_run(
+    problem: Problem, controller: Controller, kernels, grid: np.ndarray, t0: float, t1: float, p: tuple | None = None
+) -> _Run:
+    """Pack (unless ``p`` is given), set the initial state (filters included) and the solver's watch of one run."""
     n = problem.n
     names = signal_names(controller)
-    p = pack(problem, controller)
+    p = pack(problem, controller) if p is None else p
     y = initial_state(problem, controller)
     counters = np.zeros(1 + len(controller.counter_names))
     start_filters(t0, y, problem, controller, kernels.rhs, p)
@@ -501,12 +504,10 @@ def status_message(st, info, y, fy, n: int, solver: SolverOptions, controller=No
         else:
             i, what = -1, f"controller state {k - 2 * n}"
         who = f"follower {i + 1}" if i >= 0 else "the closed loop"
+        where = f" (x = {x[i]:.3g}, v = {v[i]:.3g})" if i >= 0 else ""
         message = (
-            f"{who} diverged: {what} = {y[k]:.3g} exceeded max_abs_state = {solver.max_abs_state:.3g} at t = "
-            f"{t:.6g} s (x = {x[i]:.3g}, v = {v[i]:.3g}), growing no faster than exponentially"
-            if i >= 0
-            else f"{who} diverged: {what} = {y[k]:.3g} exceeded max_abs_state = {solver.max_abs_state:.3g} at "
-            f"t = {t:.6g} s, growing no faster than exponentially"
+            f"{who} diverged: {what} = {y[k]:.3g} exceeded max_abs_state = {solver.max_abs_state:.3g} at "
+            f"t = {t:.6g} s{where}, growing no faster than exponentially"
         )
         return "diverged", message, (i + 1 if i >= 0 else None)
     # STEP_TOO_SMALL: neither an escape nor a singular alpha-dot. Name the fastest follower.
