@@ -2,14 +2,19 @@
 
 import numpy as np
 
-from mascot.simulation._engine import pack, signal_names
+from mascot.simulation._engine import pack, schedule, signal_names
 from mascot.simulation._plant import plant_kernels
 
 
 def evaluate(problem, controller, t, y):
     """(dy, signals dict) of the compiled closed loop at one (t, y)."""
-    schedule = problem.actuator.schedule()
-    rhs = plant_kernels(problem.agents, type(controller).kernel, schedule, len(controller.pack(problem))).rhs
+    rhs = plant_kernels(
+        problem.agents,
+        type(controller).kernel,
+        schedule(problem),
+        len(controller.pack(problem)),
+        controller.nussbaum_functions(),
+    ).rhs
     p = pack(problem, controller)
     names = signal_names(controller)
     dy = np.empty_like(y)

@@ -5,7 +5,6 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from mascot import ExpSquaredCos, GaussianFuzzyBasis, KappaCosSqrt, KappaSquaredCos, KappaSquaredSin, nussbaum
-from mascot._compiled import nussbaum_eval
 
 BASIS = GaussianFuzzyBasis(centres=(2.5, 1.5, 0.5, -0.5, -1.5, -2.5), widths=1.0)
 
@@ -67,7 +66,7 @@ def test_nussbaum_derivative_and_compiled_form(func):
     k = np.linspace(-3, 3, 61) + 0.013
     h = 1e-6
     np.testing.assert_allclose(func.derivative(k), (func(k + h) - func(k - h)) / (2 * h), rtol=1e-5, atol=1e-5)
-    compiled = np.array([nussbaum_eval(func.code, kk) for kk in k])
+    compiled = np.array([type(func).compiled(kk, func.parameter) for kk in k])
     np.testing.assert_allclose(compiled[:, 0], func(k), rtol=1e-13, atol=1e-13)
     np.testing.assert_allclose(compiled[:, 1], func.derivative(k), rtol=1e-13, atol=1e-13)
 

@@ -44,15 +44,17 @@ def test_fast_tanh_matches_libm(x):
 def test_geometric_softmax_matches_the_plain_one():
     """Evenly spaced centres take two exp calls per agent; the plain softmax gives the same rhs."""
     problem, controller = mascot.case1(), mascot.paper_controller()
-    kernels = plant_kernels(problem.agents, type(controller).kernel, None, len(controller.pack(problem)))
+    kernels = plant_kernels(
+        problem.agents, type(controller).kernel, None, len(controller.pack(problem)), controller.nussbaum_functions()
+    )
     plant, q, work = pack(problem, controller)
-    assert np.all(q[-1] > 0)  # the paper's basis: equal widths, centres 1 apart
+    assert np.all(q[-2] > 0)  # the paper's basis: equal widths, centres 1 apart
     rng = np.random.default_rng(3)
     for _ in range(20):
         y = initial_state(problem, controller) + rng.normal(0.0, 0.5, size=initial_state(problem, controller).size)
         fast, plain = np.empty_like(y), np.empty_like(y)
         kernels.rhs(0.7, y, (plant, q, work), fast, np.empty((0, 0)), np.zeros(3))
-        q_plain = (*q[:-1], np.zeros_like(q[-1]))
+        q_plain = (*q[:-2], np.zeros_like(q[-2]), q[-1])
         kernels.rhs(0.7, y, (plant, q_plain, work), plain, np.empty((0, 0)), np.zeros(3))
         np.testing.assert_allclose(fast, plain, rtol=1e-11, atol=1e-12)
 
@@ -60,6 +62,6 @@ def test_geometric_softmax_matches_the_plain_one():
 def test_uneven_bases_take_the_plain_softmax():
     problem = mascot.case1()
     uneven = replace(mascot.paper_controller(), basis=mascot.GaussianFuzzyBasis([2.0, 0.5, -0.1], widths=1.0))
-    assert np.all(uneven.pack(problem)[-1] == 0)
+    assert np.all(uneven.pack(problem)[-2] == 0)
     widths = replace(mascot.paper_controller(), basis=mascot.GaussianFuzzyBasis([1.0, 0.0, -1.0], [1.0, 2.0, 1.0]))
-    assert np.all(widths.pack(problem)[-1] == 0)
+    assert np.all(widths.pack(problem)[-2] == 0)

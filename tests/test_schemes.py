@@ -20,7 +20,7 @@ from .helpers import evaluate
 def test_published_parameters_map_per_agent():
     s2 = mascot.Scheme2.published()
     problem = mascot.case2()
-    gains, centres, inv_var, code = s2.pack(problem)
+    gains, centres, inv_var, code, parameter = s2.pack(problem)
     np.testing.assert_array_equal(gains[0], [25, 12, 11, 10])  # c_i1
     np.testing.assert_array_equal(gains[1], [15, 8, 5.5, 7.5])  # c_i2
     np.testing.assert_array_equal(gains[2], [10, 7.5, 6.5, 8.5])  # l_i2
@@ -95,8 +95,10 @@ def test_fixed_gain_rejects_other_directions():
 # A fourth scheme in a few lines: proportional-derivative tracking with known directions.
 @njit(cache=False)
 def _pd_kernel(t, yc, plant, env, q, dyc, u, sig, counters):
-    n, indptr, indices, weights, pin, a1, a2 = plant[0], plant[1], plant[2], plant[3], plant[4], plant[5], plant[6]
-    x, v, xdot, gd, lead = env
+    n, indptr, indices, weights, pin, a1, a2 = (
+        plant.n, plant.indptr, plant.indices, plant.weights, plant.pinning, plant.a1, plant.a2
+    )  # fmt: skip
+    x, v, lead = env.x, env.v, env.lead
     kp, kd = q
     for i in range(n):
         z = pin[i] * (x[i] - lead[0])

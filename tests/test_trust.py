@@ -16,7 +16,7 @@ from mascot.cases.paper import PAPER_CENTRES
 
 @njit(cache=True)
 def _zero_kernel(t, yc, plant, env, q, dyc, u, sig, counters):
-    for i in range(plant[0]):
+    for i in range(plant.n):
         u[i] = 0.0
 
 

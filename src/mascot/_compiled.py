@@ -1,8 +1,8 @@
 """Compiled pieces shared by the simulator and the controller kernels (cached on disk by numba).
 
 Each mirrors a Python object: ``leader_eval`` a ``Leader``, ``actuator_eval`` an ``Actuator``'s
-pieces, ``nussbaum_eval`` a ``Nussbaum`` function's code; ``solve_alpha_dot`` is the exact
-alpha-dot root of Scheme 1 through a piecewise-linear actuator.
+pieces, ``compose_pieces`` a ``Chain`` of actuators; ``solve_alpha_dot`` is the exact alpha-dot
+root of Scheme 1 through a piecewise-linear actuator.
 """
 
 from __future__ import annotations
@@ -53,37 +53,73 @@ def fast_tanh(x):
 
 
 @njit(cache=True)
-def nussbaum_eval(code, k):
-    """(N(k), N'(k)) of the Nussbaum function with the given code (see control/nussbaum.py)."""
-    if code == 0:
-        c = math.cos(k)
-        s = math.sin(k)
-        return k * k * c, 2.0 * k * c - k * k * s
-    if code == 1:
-        c = math.cos(k)
-        s = math.sin(k)
-        return k * k * s, 2.0 * k * s + k * k * c
-    if code == 2:
-        e = math.exp(k * k)
-        c = math.cos(0.5 * math.pi * k)
-        s = math.sin(0.5 * math.pi * k)
-        return e * c, e * (2.0 * k * c - 0.5 * math.pi * s)
-    if code == 3:
-        r = math.sqrt(abs(k))
-        return k * math.cos(r), math.cos(r) - 0.5 * r * math.sin(r)
-    # Codes 4 and 5: FixedGain, the gain -d of an assumed control direction d = +1 or -1.
-    if code == 4:
-        return -1.0, 0.0
-    return 1.0, 0.0
-
-
-@njit(cache=True)
 def actuator_eval(u, breaks, slopes, offsets):
     """uF of a piecewise-linear actuator (pieces separated by increasing ``breaks``)."""
     p = 0
     while p < breaks.size and u >= breaks[p]:
         p += 1
     return slopes[p] * u + offsets[p]
+
+
+@njit(cache=True)
+def compose_pieces(b1, s1, o1, b2, s2, o2, breaks, slopes, offsets):
+    """Pieces of A2(A1(u)) for piecewise-linear A1 (b1, s1, o1) and A2 (b2, s2, o2), written in place.
+
+    The breaks are A1's and, on each piece of A1 with a nonzero slope, the u where A1(u) crosses a
+    break of A2; repeated breaks are dropped. Unused trailing entries get break +inf (never
+    reached) and repeat the last piece, so the output size is fixed:
+    ``len(b1) + (len(b1) + 1) * len(b2)`` breaks.
+    """
+    count = 0
+    for p in range(s1.size):
+        lo = b1[p - 1] if p > 0 else -np.inf
+        hi = b1[p] if p < b1.size else np.inf
+        if p > 0:
+            breaks[count] = lo
+            count += 1
+        if s1[p] != 0.0:
+            for b in b2:
+                u = (b - o1[p]) / s1[p]
+                if lo < u < hi:
+                    breaks[count] = u
+                    count += 1
+    # Sort (a few entries) and drop repeats.
+    for a in range(1, count):
+        value = breaks[a]
+        c = a - 1
+        while c >= 0 and breaks[c] > value:
+            breaks[c + 1] = breaks[c]
+            c -= 1
+        breaks[c + 1] = value
+    kept = 0
+    for a in range(count):
+        if kept == 0 or breaks[a] > breaks[kept - 1]:
+            breaks[kept] = breaks[a]
+            kept += 1
+    for a in range(kept, breaks.size):
+        breaks[a] = np.inf
+    # Each composed piece: A1's piece at a point inside it, then A2's piece at A1 of that point.
+    for p in range(kept + 1):
+        if kept == 0:
+            point = 0.0
+        elif p == 0:
+            point = breaks[0] - 1.0
+        elif p == kept:
+            point = breaks[kept - 1] + 1.0
+        else:
+            point = 0.5 * (breaks[p - 1] + breaks[p])
+        k1 = 0
+        while k1 < b1.size and point >= b1[k1]:
+            k1 += 1
+        inner = s1[k1] * point + o1[k1]
+        k2 = 0
+        while k2 < b2.size and inner >= b2[k2]:
+            k2 += 1
+        slopes[p] = s2[k2] * s1[k1]
+        offsets[p] = s2[k2] * o1[k1] + o2[k2]
+    for p in range(kept + 1, slopes.size):
+        slopes[p] = slopes[kept]
+        offsets[p] = offsets[kept]
 
 
 @njit(cache=True)

@@ -10,35 +10,34 @@ mean" hint. Dynamics are safe expressions (``mascot.problem.expressions``); a Py
 
 from __future__ import annotations
 
-import difflib
 import importlib
-import tomllib
 import types
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
+from . import control  # noqa: F401  (defines and registers the shipped schemes)
 from ._validation import MAX_OUTPUT_TIMES
-from .control import FixedGain, GaussianFuzzyBasis, Scheme1, Scheme2, nussbaum
 from .control.base import Controller
-from .problem import (
-    Agents,
-    Bias,
-    DeadZone,
-    ExpressionError,
-    Graph,
-    Leader,
-    LossOfEffectiveness,
-    NoFault,
-    Problem,
-    Saturation,
-    compile_expression,
-)
+from .problem import Agents, ExpressionError, Graph, Leader, NoFault, Problem, compile_expression
+from .problem.faults import Chain
+from .reader import Reader, allowed_keys, parse_toml, read_fields, read_text, shipped_text
+from .reader import kind_of as _kind
+from .registry import CONTROLLERS, FAULTS
 from .simulation import SolverOptions
 
-__all__ = ["Scenario", "ScenarioError", "load_scenario", "loads_scenario", "builtin_scenario", "BUILTIN"]
+__all__ = [
+    "Scenario",
+    "ScenarioError",
+    "load_scenario",
+    "loads_scenario",
+    "builtin_scenario",
+    "BUILTIN",
+    "parse_toml",
+    "read_text",
+    "shipped_text",
+]
 
 BUILTIN = ("case1", "case2")
 MAX_TEXT = 1_000_000
@@ -86,116 +85,18 @@ class Scenario:
         return tomli_w.dumps(self.settings)
 
 
-# ---------------------------------------------------------------------------- validation
-class _Reader:
-    """Checks raw TOML values and raises ScenarioError with the file and key path."""
-
-    def __init__(self, source: str):
-        self.source = source
-
-    def fail(self, path: str, reason: str):
-        raise ScenarioError(f"{self.source}: {path}: {reason}")
-
-    def table(self, raw, path: str, allowed: tuple[str, ...], required: tuple[str, ...] = ()) -> dict:
-        if not isinstance(raw, dict):
-            self.fail(path, f"expected a table, got {_kind(raw)}")
-        for key in raw:
-            if key not in allowed:
-                close = difflib.get_close_matches(key, allowed, n=1)
-                hint = f"; did you mean {close[0]!r}?" if close else f"; allowed keys: {', '.join(allowed)}"
-                self.fail(_join(path, key), f"unknown key{hint}")
-        for key in required:
-            if key not in raw:
-                self.fail(_join(path, key), "missing required key")
-        return raw
-
-    def number(self, value, path: str, *, positive: bool = False, nonnegative: bool = False) -> float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            self.fail(path, f"expected a number, got {_kind(value)}")
-        try:
-            value = float(value)
-        except OverflowError:
-            self.fail(path, f"does not fit a float64 (an integer of {len(str(abs(value)))} digits)")
-        if not np.isfinite(value):
-            self.fail(path, f"must be finite, got {value}")
-        if positive and value <= 0:
-            self.fail(path, f"must be > 0, got {value:g}")
-        if nonnegative and value < 0:
-            self.fail(path, f"must be >= 0, got {value:g}")
-        return value
-
-    def integer(self, value, path: str, *, minimum: int | None = None) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(path, f"expected an integer, got {_kind(value)}")
-        if minimum is not None and value < minimum:
-            self.fail(path, f"must be >= {minimum}, got {value}")
-        if value > INT64_MAX:
-            self.fail(path, f"must be at most {INT64_MAX:,} (int64), got an integer of {len(str(value))} digits")
-        return value
-
-    def per_agent(self, value, path: str, n: int, **checks):
-        """A number, or a list of n numbers; returns a float or a list."""
-        if isinstance(value, list):
-            if len(value) != n:
-                self.fail(path, f"expected one value per agent ({n}), got {len(value)}")
-            return [self.number(v, f"{path}[{i}]", **checks) for i, v in enumerate(value)]
-        return self.number(value, path, **checks)
-
-    def nonzero(self, value, path: str, n: int):
-        out = self.per_agent(value, path, n)
-        for i, v in enumerate(out if isinstance(out, list) else [out]):
-            if v == 0:
-                self.fail(f"{path}[{i}]" if isinstance(out, list) else path, "input gains must be nonzero")
-        return out
-
-    def choice(self, value, path: str, options) -> str:
-        if not isinstance(value, str):
-            self.fail(path, f"expected a string, got {_kind(value)}")
-        if value not in options:
-            close = difflib.get_close_matches(value, list(options), n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            self.fail(path, f"unknown option {value!r}{hint}; choose one of {', '.join(options)}")
-        return value
-
-    def number_list(self, value, path: str, *, length: int | None = None, **checks) -> list[float]:
-        if not isinstance(value, list):
-            self.fail(path, f"expected a list of numbers, got {_kind(value)}")
-        if length is not None and len(value) != length:
-            self.fail(path, f"expected {length} numbers, got {len(value)}")
-        return [self.number(v, f"{path}[{i}]", **checks) for i, v in enumerate(value)]
-
-
-def _kind(value) -> str:
-    return {dict: "a table", list: "a list", str: "a string", bool: "a boolean"}.get(type(value), type(value).__name__)
-
-
-def _join(path: str, key: str) -> str:
-    return f"{path}.{key}" if path else key
+class _Reader(Reader):
+    error = ScenarioError
 
 
 # ------------------------------------------------------------------------------ sections
 AGENT_KEYS = ("count", "x0", "v0", "a1", "a2", "f", "g", "delta1", "delta2", "parameters")
-INT64_MAX = 2**63 - 1
-SCHEME1_KEYS = (
-    "rho1", "rho2", "gamma1", "gamma2", "eta1", "eta2", "eps1", "eps2",
-    "theta", "tau", "alpha_dot", "kappa1_0", "kappa2_0", "w1_0", "w2_0",
-)  # fmt: skip
-SCHEME2_KEYS = ("c1", "c2", "l2", "kappa", "r1", "r2", "gamma", "sigma", "width", "zeta1_0", "zeta2_0", "theta_0")
-FAULTS = {
-    "none": ((), NoFault),
-    "dead_zone": (("omega", "b_right", "b_left"), DeadZone),
-    "saturation": (("u_max",), Saturation),
-    "loss_of_effectiveness": (("k",), LossOfEffectiveness),
-    "bias": (("b",), Bias),
-}
-POSITIVE_FAULT_PARAMS = ("omega", "b_right", "b_left", "u_max", "k")
 LEADERS = {
     "sinusoid": ("offset", "amplitude", "frequency", "phase"),
     "constant": ("value",),
     "polynomial": ("coefficients",),
     "sum_of_sinusoids": ("offset", "amplitudes", "frequencies", "phases"),
 }
-NUSSBAUM_TYPES = ("kappa2cos", "kappa2sin", "expcos", "kappacossqrt", "fixed")
 
 
 def _agents(r: _Reader, raw, allow_python: bool) -> tuple[dict, Agents]:
@@ -366,121 +267,97 @@ def _leader(r: _Reader, raw) -> tuple[dict, Leader]:
     return out, Leader.sum_of_sinusoids(amps, freqs, phases, offset=out["offset"])
 
 
-def _fault(r: _Reader, raw) -> tuple[dict, object]:
+def _fault_table(r: _Reader, raw, path: str, n: int, listed: bool) -> tuple[dict, object, list[int] | None]:
+    """One fault: (settings, actuator, agents it applies to or None for all)."""
     if not isinstance(raw, dict):
-        r.fail("fault", f"expected a table, got {_kind(raw)}")
-    kind = r.choice(raw.get("type", "none"), "fault.type", tuple(FAULTS))
-    names, cls = FAULTS[kind]
-    raw = r.table(raw, "fault", ("type", "onset", *names), required=names)
-    out = {"type": kind, "onset": r.number(raw.get("onset", 0.0), "fault.onset", nonnegative=True)}
+        r.fail(path, f"expected a table, got {_kind(raw)}")
+    kind = r.choice(raw.get("type", "none"), f"{path}.type", tuple(k for k in FAULTS if k != "chain"))
+    cls = FAULTS.get(kind)
+    names = cls.parameter_names()
+    extra = ("agents",) if listed else ()
+    raw = r.table(raw, path, ("type", "onset", *extra, *names), required=names)
+    agents = None
+    if "agents" in raw:
+        if not isinstance(raw["agents"], list) or not raw["agents"]:
+            r.fail(f"{path}.agents", "expected a non-empty list of followers (numbered from 0)")
+        agents = [r.integer(a, f"{path}.agents[{k}]", minimum=0) for k, a in enumerate(raw["agents"])]
+        for k, a in enumerate(agents):
+            if a >= n:
+                r.fail(f"{path}.agents[{k}]", f"follower {a} does not exist (there are {n}, numbered from 0)")
+        if len(set(agents)) != len(agents):
+            r.fail(f"{path}.agents", "lists a follower twice")
+    out = {"type": kind, "onset": r.number(raw.get("onset", 0.0), f"{path}.onset", nonnegative=True)}
     values = {}
     for name in names:
         value = raw[name]
-        path = f"fault.{name}"
+        where = f"{path}.{name}"
         if isinstance(value, str):
             try:
                 values[name] = compile_expression(value, ("t",))
             except ExpressionError as exc:
-                r.fail(path, str(exc))
+                r.fail(where, str(exc))
             out[name] = value
         else:
-            values[name] = r.number(value, path, positive=name in POSITIVE_FAULT_PARAMS)
+            values[name] = r.number(value, where, positive=name in cls._positive)
             out[name] = values[name]
+    if agents is not None:
+        out["agents"] = agents
     if kind == "none":
         if "onset" in raw:
-            r.fail("fault.onset", "not used with type = 'none'")
-        return {"type": kind}, NoFault()
+            r.fail(f"{path}.onset", "not used with type = 'none'")
+        out = {"type": kind, **({"agents": agents} if agents is not None else {})}
+        return out, NoFault(), agents
     try:
-        return out, cls(**values, onset=out["onset"])
+        return out, cls(**values, onset=out["onset"]), agents
     except (ValueError, TypeError) as exc:
-        r.fail("fault", str(exc))
+        r.fail(path, str(exc))
 
 
-def _nussbaum(r: _Reader, raw, path: str) -> tuple[dict, object]:
-    if isinstance(raw, str):
-        raw = {"type": raw}
-    raw = r.table(raw, path, ("type", "direction"))
-    kind = r.choice(raw.get("type", "kappa2cos"), f"{path}.type", NUSSBAUM_TYPES)
-    if kind == "fixed":
-        direction = r.integer(raw.get("direction", 1), f"{path}.direction")
-        if direction not in (1, -1):
-            r.fail(f"{path}.direction", f"must be 1 or -1, got {direction}")
-        return {"type": kind, "direction": direction}, FixedGain(direction)
-    if "direction" in raw:
-        r.fail(f"{path}.direction", "only used with type = 'fixed'")
-    return {"type": kind}, nussbaum(kind)
-
-
-SCHEME1_DEFAULTS = dict(
-    rho1=50.0, rho2=10.0, gamma1=10.0, gamma2=10.0, eta1=20.0, eta2=20.0, eps1=0.1, eps2=0.1,
-    theta=0.01, tau=0.01, alpha_dot="exact", kappa1_0=0.01, kappa2_0=0.01, w1_0=0.01, w2_0=0.01,
-)  # fmt: skip
-SCHEME2_DEFAULTS = dict(
-    c1=25.0, c2=15.0, l2=10.0, kappa=30.0, r1=1.5, r2=1.5, gamma=1.8, sigma=0.5, width=1.0,
-    zeta1_0=0.01, zeta2_0=0.01, theta_0=0.0,
-)  # fmt: skip
+def _fault(r: _Reader, raw, n: int) -> tuple[dict | list, object]:
+    """``[fault]`` (every follower) or ``[[fault]]`` tables, each for ``agents`` (all if absent);
+    tables that share a follower are applied in file order (a chain)."""
+    if isinstance(raw, dict):
+        out, actuator, _ = _fault_table(r, raw, "fault", n, listed=False)
+        return out, actuator
+    if not isinstance(raw, list) or not raw:
+        r.fail("fault", f"expected a table or a non-empty array of tables, got {_kind(raw)}")
+    stages: list[list] = [[] for _ in range(n)]
+    settings = []
+    for k, table in enumerate(raw):
+        out, actuator, agents = _fault_table(r, table, f"fault[{k}]", n, listed=True)
+        settings.append(out)
+        if isinstance(actuator, NoFault):
+            continue
+        for i in agents if agents is not None else range(n):
+            stages[i].append(actuator)
+    # Followers with the same stages share one actuator object (one compiled schedule block).
+    built: dict[tuple, object] = {}
+    per_agent = []
+    for chain in stages:
+        key = tuple(id(a) for a in chain)
+        if key not in built:
+            built[key] = NoFault() if not chain else chain[0] if len(chain) == 1 else Chain(tuple(chain))
+        per_agent.append(built[key])
+    return settings, per_agent[0] if len(built) == 1 else per_agent
 
 
 def _controller(r: _Reader, raw, n: int) -> tuple[dict, Controller]:
     if not isinstance(raw, dict):
         r.fail("controller", f"expected a table, got {_kind(raw)}")
-    scheme = r.choice(raw.get("scheme", "scheme1"), "controller.scheme", ("scheme1", "scheme2"))
-    keys = SCHEME1_KEYS + ("fuzzy",) if scheme == "scheme1" else SCHEME2_KEYS + ("centres",)
-    raw = r.table(raw, "controller", ("scheme", "name", "nussbaum", *keys))
+    scheme = r.choice(raw.get("scheme", "scheme1"), "controller.scheme", CONTROLLERS.keys())
+    cls = CONTROLLERS.get(scheme)
+    raw = r.table(raw, "controller", ("scheme", "name", *allowed_keys(cls)))
     name = raw.get("name", scheme)
     if not isinstance(name, str):
         r.fail("controller.name", f"expected a string, got {_kind(name)}")
-    nuss_out, nuss = _nussbaum(r, raw.get("nussbaum", "kappa2cos"), "controller.nussbaum")
-    out = {"scheme": scheme, "name": name, "nussbaum": nuss_out}
-    if scheme == "scheme1":
-        for key, default in SCHEME1_DEFAULTS.items():
-            value = raw.get(key, default)
-            path = f"controller.{key}"
-            if key == "alpha_dot":
-                out[key] = r.choice(value, path, ("exact", "filtered"))
-            elif key in ("theta", "tau"):
-                out[key] = r.number(value, path, positive=True)
-            elif key in ("w1_0", "w2_0", "kappa1_0", "kappa2_0"):
-                out[key] = r.per_agent(value, path, n) if key.startswith("kappa") else _weights(r, value, path)
-            else:
-                out[key] = r.per_agent(value, path, n, positive=True)
-        fuzzy = r.table(raw.get("fuzzy", {}), "controller.fuzzy", ("centres", "widths"))
-        centres = r.number_list(fuzzy.get("centres", [2.5, 1.5, 0.5, -0.5, -1.5, -2.5]), "controller.fuzzy.centres")
-        if not centres:
-            r.fail("controller.fuzzy.centres", "at least one rule is needed")
-        widths = fuzzy.get("widths", 1.0)
-        if isinstance(widths, list):
-            widths = r.number_list(widths, "controller.fuzzy.widths", length=len(centres), positive=True)
-        else:
-            widths = r.number(widths, "controller.fuzzy.widths", positive=True)
-        out["fuzzy"] = {"centres": centres, "widths": widths}
-        params = {k: out[k] for k in SCHEME1_DEFAULTS}
-        try:
-            return out, Scheme1(basis=GaussianFuzzyBasis(centres, widths), nussbaum=nuss, name=name, **params)
-        except (ValueError, TypeError) as exc:
-            r.fail("controller", str(exc))
-    for key, default in SCHEME2_DEFAULTS.items():
-        path = f"controller.{key}"
-        if key == "width":
-            out[key] = r.number(raw.get(key, default), path, positive=True)
-        elif key.endswith("_0"):
-            out[key] = r.per_agent(raw.get(key, default), path, n)
-        else:
-            out[key] = r.per_agent(raw.get(key, default), path, n, positive=True)
-    out["centres"] = r.number_list(raw.get("centres", [2.5, 1.5, 0.5, -0.5, -1.5, -2.5]), "controller.centres")
-    params = {k: out[k] for k in SCHEME2_DEFAULTS}
+    out, kwargs = read_fields(r, cls, raw, "controller", n)
     try:
-        return out, Scheme2(centres=out["centres"], nussbaum=nuss, name=name, **params)
+        return {"scheme": scheme, "name": name, **out}, cls(name=name, **kwargs)
     except (ValueError, TypeError) as exc:
-        r.fail("controller", str(exc))
-
-
-def _weights(r: _Reader, value, path: str):
-    if isinstance(value, list):
-        if value and isinstance(value[0], list):
-            return [r.number_list(row, f"{path}[{i}]") for i, row in enumerate(value)]
-        return r.number_list(value, path)
-    return r.number(value, path)
+        text = str(exc)
+        key, _, reason = text.partition(": ")
+        path = f"controller.{key}" if reason and key.isidentifier() else "controller"
+        r.fail(path, reason if reason and key.isidentifier() else text)
 
 
 def _solver(r: _Reader, raw) -> tuple[dict, SolverOptions]:
@@ -505,11 +382,11 @@ def _simulation(r: _Reader, raw) -> dict:
     saveat = r.number(raw.get("saveat", 0.01), "simulation.saveat", positive=True)
     if saveat > t1 - t0:
         r.fail("simulation.saveat", f"must not exceed the horizon t1 - t0 = {t1 - t0:g}")
-    _check_output_times(r, "simulation.saveat", t1 - t0, saveat)
+    check_output_times(r, "simulation.saveat", t1 - t0, saveat)
     return {"t0": t0, "t1": t1, "saveat": saveat}
 
 
-def _check_output_times(r: _Reader, path: str, horizon: float, saveat: float) -> None:
+def check_output_times(r: _Reader, path: str, horizon: float, saveat: float) -> None:
     points = horizon / saveat
     if not points <= MAX_OUTPUT_TIMES:
         r.fail(path, f"{saveat:g} s over {horizon:g} s would save {points:.3g} output times; the limit is "
@@ -533,7 +410,7 @@ def loads_scenario(text: str, *, source: str = "<string>", allow_python: bool = 
     n = agents.n
     graph_out, graph = _graph(r, raw["graph"], n)
     leader_out, leader = _leader(r, raw["leader"])
-    fault_out, fault = _fault(r, raw.get("fault", {"type": "none"}))
+    fault_out, fault = _fault(r, raw.get("fault", {"type": "none"}), n)
     ctrl_out, controller = _controller(r, raw["controller"], n)
     solver_out, solver = _solver(r, raw.get("solver", {}))
     sim = _simulation(r, raw.get("simulation", {}))
@@ -543,7 +420,7 @@ def loads_scenario(text: str, *, source: str = "<string>", allow_python: bool = 
         r.fail("graph", str(exc))
     _check_controller_fits(r, controller, problem)
     try:
-        fault.check_horizon(sim["t0"], sim["t1"])
+        problem.check_horizon(sim["t0"], sim["t1"])
     except ValueError as exc:
         r.fail("fault", f"{exc} (checked every 1 ms of the horizon)")
     settings = {
@@ -557,16 +434,6 @@ def loads_scenario(text: str, *, source: str = "<string>", allow_python: bool = 
         "simulation": sim,
     }
     return Scenario(name, problem, controller, solver, sim["t0"], sim["t1"], sim["saveat"], settings)
-
-
-def parse_toml(text: str, source: str, error: type[ScenarioError] = ScenarioError) -> dict:
-    """TOML text as a dict, or ``error`` with one line (bad syntax, nesting too deep)."""
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise error(f"{source}: invalid TOML: {exc}") from None
-    except RecursionError:
-        raise error(f"{source}: invalid TOML: arrays or tables nested too deeply") from None
 
 
 def _check_controller_fits(r: _Reader, controller, problem: Problem) -> None:
@@ -583,27 +450,9 @@ def _check_controller_fits(r: _Reader, controller, problem: Problem) -> None:
         r.fail(path, reason if reason and key.isidentifier() else text)
 
 
-def read_text(path: str | Path, error: type[ScenarioError] = ScenarioError) -> str:
-    """The text of a file, or ``error`` with one line naming the file and the reason."""
-    path = Path(path)
-    try:
-        return path.read_text()
-    except OSError as exc:
-        raise error(f"{path}: cannot read: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise error(f"{path}: not a text file") from None
-
-
-def shipped_text(name: str, choices: tuple[str, ...], what: str) -> str:
-    """The text of a file shipped in ``mascot/scenarios`` (a built-in scenario or sweep)."""
-    if name not in choices:
-        raise ValueError(f"name: unknown built-in {what} {name!r}; choose one of {', '.join(choices)}")
-    return resources.files("mascot.scenarios").joinpath(f"{name}.toml").read_text()
-
-
 def load_scenario(path: str | Path, *, allow_python: bool = False) -> Scenario:
     """Read a scenario file (see the module docstring); errors name the file and the key."""
-    return loads_scenario(read_text(path), source=str(path), allow_python=allow_python)
+    return loads_scenario(read_text(path, ScenarioError), source=str(path), allow_python=allow_python)
 
 
 def builtin_scenario(name: str) -> Scenario:

@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import replace
 
 import numpy as np
 
-from ..control import FixedGain, GaussianFuzzyBasis, KappaSquaredCos, Scheme1, Scheme2
+from ..control import FixedGain, Scheme1, Scheme2
 from ..control.base import Controller
 from ..problem import Agents, DeadZone, Graph, Leader, Problem, zero_disturbance, zero_drift
+from ..registry import CONTROLLERS
 
 __all__ = [
     "case1",
@@ -27,7 +28,6 @@ __all__ = [
 # Figure 2: F1 hears the leader; F2 hears F1; F3 and F4 hear F2.
 PAPER_LAPLACIAN = [[0, 0, 0, 0], [-1, 1, 0, 0], [0, -1, 1, 0], [0, -1, 0, 1]]
 PAPER_PINNING = [1, 0, 0, 0]
-PAPER_CENTRES = (2.5, 1.5, 0.5, -0.5, -1.5, -2.5)
 
 
 def paper_graph() -> Graph:
@@ -45,25 +45,7 @@ def paper_controller(alpha_dot: str = "exact", tau: float = 0.01) -> Scheme1:
     tau : float
         Filter time constant of ``alpha_dot="filtered"``.
     """
-    return Scheme1(
-        basis=GaussianFuzzyBasis(centres=PAPER_CENTRES, widths=1.0),
-        rho1=50.0,
-        rho2=10.0,
-        gamma1=10.0,
-        gamma2=10.0,
-        eta1=20.0,
-        eta2=20.0,
-        eps1=0.1,
-        eps2=0.1,
-        theta=0.01,
-        nussbaum=KappaSquaredCos(),
-        kappa1_0=0.01,
-        kappa2_0=0.01,
-        w1_0=0.01,
-        w2_0=0.01,
-        alpha_dot=alpha_dot,
-        tau=tau,
-    )
+    return Scheme1(alpha_dot=alpha_dot, tau=tau)  # the class defaults are the paper's
 
 
 def paper_dead_zone() -> DeadZone:
@@ -156,18 +138,53 @@ def fixed_gain_controller(direction: int = 1) -> Scheme1:
 
 CASES = {"case1": case1, "case2": case2, "case1-mixed": case1_mixed, "case2-mixed": case2_mixed}
 
-# Schemes of the comparison, by the names the command line takes.
-SCHEMES: dict[str, Callable[[], Controller]] = {
-    "scheme1": lambda: paper_controller("exact"),
-    "scheme1-filtered": lambda: replace(paper_controller("filtered"), name="scheme1-filtered"),
-    "scheme2": Scheme2.published,
-    "fixed+": lambda: fixed_gain_controller(1),
-    "fixed-": lambda: fixed_gain_controller(-1),
+# Named variants of the comparison; every registered scheme key is a name too (its default object).
+_VARIANTS: dict[str, tuple[Callable[[], Controller], str]] = {
+    "scheme1": (lambda: paper_controller("exact"), "Scheme 1 (this paper)"),
+    "scheme1-filtered": (
+        lambda: replace(paper_controller("filtered"), name="scheme1-filtered"),
+        "Scheme 1, filtered alpha-dot",
+    ),
+    "scheme2": (Scheme2.published, "Scheme 2 (reconstruction, published parameters)"),
+    "fixed+": (lambda: fixed_gain_controller(1), "fixed gain, assumed direction +1"),
+    "fixed-": (lambda: fixed_gain_controller(-1), "fixed gain, assumed direction -1"),
 }
-SCHEME_LABELS = {
-    "scheme1": "Scheme 1 (this paper)",
-    "scheme1-filtered": "Scheme 1, filtered alpha-dot",
-    "scheme2": "Scheme 2 (reconstruction, published parameters)",
-    "fixed+": "fixed gain, assumed direction +1",
-    "fixed-": "fixed gain, assumed direction -1",
-}
+
+
+class _Schemes(Mapping):
+    """Scheme factories by the names the command line takes: the variants, then every registered key."""
+
+    def __getitem__(self, name: str) -> Callable[[], Controller]:
+        if name in _VARIANTS:
+            return _VARIANTS[name][0]
+        if name in CONTROLLERS:
+            return CONTROLLERS.get(name)
+        raise KeyError(name)
+
+    def __iter__(self) -> Iterator[str]:
+        yield from _VARIANTS
+        yield from (key for key in CONTROLLERS if key not in _VARIANTS)
+
+    def __len__(self) -> int:
+        return sum(1 for _ in self)
+
+
+class _Labels(Mapping):
+    """Labels of the names in ``SCHEMES`` (a registered class's ``label``)."""
+
+    def __getitem__(self, name: str) -> str:
+        if name in _VARIANTS:
+            return _VARIANTS[name][1]
+        if name in CONTROLLERS:
+            return CONTROLLERS.get(name).label
+        raise KeyError(name)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(SCHEMES)
+
+    def __len__(self) -> int:
+        return len(SCHEMES)
+
+
+SCHEMES = _Schemes()
+SCHEME_LABELS = _Labels()

@@ -1,51 +1,56 @@
 """What every controller provides to ``simulate``.
 
 A controller is a small immutable object plus one compiled kernel. The simulator owns the plant
-(x, v), the leader and the actuator; the controller owns its own states (adaptive estimates,
+(x, v), the leader and the actuators; the controller owns its own states (adaptive estimates,
 Nussbaum arguments, filters) and computes the commanded input u. A new scheme is one file: a
-frozen dataclass subclassing ``Controller`` and a module-level ``@numba.njit(cache=True)``
-kernel with the signature below. Nothing in the simulator changes.
-
-Kernel signature::
+frozen dataclass subclassing ``Controller`` with a ``key`` (which registers it: scenario files
+``scheme = "key"``, ``mascot compare --schemes``, sweeps, labels and units find it), its
+``signals`` (one table of ``Signal(name, unit, label, description)``), its ``layout`` (a
+``StateLayout`` of named blocks), its ``pack`` and a module-level ``@numba.njit(cache=True)``
+kernel::
 
     kernel(t, yc, plant, env, q, dyc, u, sig, counters)
 
-- ``t``: time; ``yc``: the controller's states (length ``state_size(n)``); ``dyc``: write their
-  derivatives here.
-- ``plant``: (n, indptr, indices, weights, pinning, a1, a2, act_breaks, act_slopes, act_offsets,
-  leader): the graph in CSR form (row i lists whom i receives from), the true input gains and
-  actuator pieces (for idealised designs such as exact alpha-dot only) and the packed leader.
-- ``env``: (x, v, xdot, gd, lead): positions, velocities, x' (known without u), g + delta2, and
-  lead = [x_d, x_d', x_d''].
-- ``q``: the tuple returned by ``pack``.
-- ``u``: write the commanded input of every agent here.
-- ``sig``: shape (len(signal_names), n) or (0, 0); when it has rows, write every signal.
+- ``t``: time; ``yc``: the controller's states (``layout``); ``dyc``: write their derivatives.
+- ``plant``: a ``mascot.interface.Plant`` (graph in CSR form, true gains, each follower's
+  actuator pieces, leader), read by attribute: ``plant.indptr``, ``plant.pinning``.
+- ``env``: a ``mascot.interface.Env``: ``env.x``, ``env.v``, ``env.xdot`` (x' known without u),
+  ``env.gd`` (g + delta2), ``env.lead`` ([x_d, x_d', x_d'']) and ``env.nussbaum(code, c, k)``.
+- ``q``: the tuple returned by ``pack``; ``u``: write every agent's commanded input here.
+- ``sig``: shape (len(signals), n) or (0, 0); when it has rows, write every signal (row numbers
+  from ``signal_rows``, never typed by hand).
 - ``counters``: float array; entries from 1 on are the controller's ``counter_names``.
 
-Two optional class attributes feed the solver's watch: ``extrema_signals`` (signals whose true
-extrema over every accepted step are kept, as for dx, u and uF) and ``singular_signal`` (a
-signal, such as Scheme 1's alpha-dot denominator, whose approach to zero is a singularity).
-
-A controller may also set ``parallel_kernel``: the same computation with the agents shared among
-threads (``numba.prange``); ``simulate`` uses it for single runs of large networks
-(``SolverOptions.parallel_agents``), never inside ``simulate_batch``'s parallel loop over runs.
+Fields are read from scenario and sweep files through their metadata (``mascot.params.param``):
+type, per-agent or scalar, bounds, default and a one-line doc, so a default lives in one place.
+``extrema_signals`` are signals whose true extrema over every accepted step are kept;
+``singular_signal`` a signal (Scheme 1's alpha-dot denominator) whose approach to zero is a
+singularity; ``parallel_kernel`` the same computation over ``numba.prange`` for single runs of
+large networks (``SolverOptions.parallel_agents``).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import fields, is_dataclass
 from typing import ClassVar
 
 import numpy as np
 
-__all__ = ["Controller"]
+from ..interface import Signal, StateLayout
+from ..registry import CONTROLLERS
+
+__all__ = ["Controller", "Signal", "StateLayout"]
 
 
 class Controller:
     """Base class of the controllers ``simulate`` accepts; see the module docstring."""
 
+    key: ClassVar[str] = ""
+    label: ClassVar[str] = ""
     kernel: ClassVar[Callable]
     parallel_kernel: ClassVar[Callable | None] = None
+    signals: ClassVar[tuple[Signal, ...]] = ()
     signal_names: ClassVar[tuple[str, ...]] = ()
     # Signals whose extrema over every accepted step the solver keeps (besides dx, u and uF).
     extrema_signals: ClassVar[tuple[str, ...]] = ()
@@ -55,9 +60,22 @@ class Controller:
     counter_names: ClassVar[tuple[str, ...]] = ()
     name: str = "controller"
 
+    def __init_subclass__(cls, key: str | None = None, label: str | None = None, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if "signals" in cls.__dict__:
+            cls.signal_names = tuple(s.name for s in cls.signals)
+        if key is not None:
+            cls.key = key
+            cls.label = label or key
+            CONTROLLERS.add(key, cls)
+
+    def layout(self, n: int) -> StateLayout:
+        """The controller's states as named blocks (see ``StateLayout``)."""
+        raise NotImplementedError
+
     def state_size(self, n: int) -> int:
         """Number of controller states for n agents."""
-        raise NotImplementedError
+        return self.layout(n).size(n)
 
     def initial_state(self, n: int) -> np.ndarray:
         """Controller states at t0 (filters set by ``initial_copies`` are overwritten)."""
@@ -74,11 +92,23 @@ class Controller:
 
     def state_label(self, offset: int, n: int) -> tuple[int, str] | None:
         """(agent from 0, name) of controller state ``offset``, for messages (None: unknown)."""
-        return None
+        try:
+            return self.layout(n).label(offset, n)
+        except NotImplementedError:
+            return None
 
     def pack(self, problem) -> tuple:
         """The parameters the kernel reads, as a tuple of arrays and scalars."""
         raise NotImplementedError
+
+    def nussbaum_functions(self) -> tuple[type, ...]:
+        """The Nussbaum classes this controller evaluates (its fields that are Nussbaum functions)."""
+        from .nussbaum import Nussbaum
+
+        if not is_dataclass(self):
+            return ()
+        found = {type(getattr(self, f.name)) for f in fields(self) if isinstance(getattr(self, f.name), Nussbaum)}
+        return tuple(sorted(found, key=lambda cls: cls.code))
 
     def describe(self) -> dict:
         """Metadata recorded in results."""

@@ -1,16 +1,34 @@
 """Nussbaum gain functions (Definition 1 of the paper).
 
 A Nussbaum function N satisfies limsup_{s->inf} (1/s) int_0^s N = +inf and
-liminf_{s->inf} (1/s) int_0^s N = -inf. Each class here carries an integer ``code`` that the
-compiled simulator dispatches on, a NumPy evaluation and its derivative (needed by exact
-alpha-dot).
+liminf_{s->inf} (1/s) int_0^s N = -inf. A new one is one class::
+
+    @njit(cache=True)
+    def my_compiled(k, c):           # (N(k), N'(k)); c is ``parameter`` (0.0 unless overridden)
+        return ..., ...
+
+    @dataclass(frozen=True)
+    class MyNussbaum(Nussbaum, key="mine"):
+        compiled = my_compiled
+        formula = "..."
+        def value_and_derivative(self, kappa): ...   # the same in NumPy
+
+Defining it registers it: scenario files (``nussbaum = "mine"``), sweeps and the simulator find
+it. Its integer ``code`` is assigned by the registry; the simulator compiles a dispatch over the
+functions a run's controllers hold and hands it to the kernels as ``env.nussbaum``.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
+from numba import njit
+
+from ..registry import NUSSBAUM
 
 __all__ = [
     "Nussbaum",
@@ -24,10 +42,33 @@ __all__ = [
 
 
 class Nussbaum:
-    """Base class of Nussbaum functions; subclasses set ``code`` and ``formula``."""
+    """Base class of Nussbaum functions; see the module docstring for a new one."""
 
-    code: int = -1
-    formula: str = ""
+    key: ClassVar[str] = ""
+    code: ClassVar[int] = -1
+    compiled: ClassVar[Callable]
+    formula: ClassVar[str] = ""
+
+    def __init_subclass__(cls, key: str | None = None, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if key is not None:
+            if not callable(cls.__dict__.get("compiled")):
+                raise TypeError(f"{cls.__name__}: a registered Nussbaum function needs a compiled (k, c) function")
+            cls.compiled = staticmethod(cls.__dict__["compiled"])
+            cls.key = key
+            cls.code = NUSSBAUM.add(key, cls)
+
+    @property
+    def parameter(self) -> float:
+        """The constant c handed to ``compiled(k, c)`` (0.0 unless a subclass needs one)."""
+        return 0.0
+
+    def describe(self) -> dict:
+        """The scenario-file form: ``{"type": key}`` plus any fields."""
+        from dataclasses import fields, is_dataclass
+
+        extra = {f.name: getattr(self, f.name) for f in fields(self)} if is_dataclass(self) else {}
+        return {"type": self.key, **extra}
 
     def __call__(self, kappa) -> np.ndarray:
         """N(kappa)."""
@@ -41,11 +82,49 @@ class Nussbaum:
         raise NotImplementedError
 
 
+@njit(cache=True)
+def kappa2cos(k, c):
+    """(N, N') of k^2 cos k."""
+    co = math.cos(k)
+    s = math.sin(k)
+    return k * k * co, 2.0 * k * co - k * k * s
+
+
+@njit(cache=True)
+def kappa2sin(k, c):
+    """(N, N') of k^2 sin k."""
+    co = math.cos(k)
+    s = math.sin(k)
+    return k * k * s, 2.0 * k * s + k * k * co
+
+
+@njit(cache=True)
+def expcos(k, c):
+    """(N, N') of exp(k^2) cos(pi k / 2)."""
+    e = math.exp(k * k)
+    co = math.cos(0.5 * math.pi * k)
+    s = math.sin(0.5 * math.pi * k)
+    return e * co, e * (2.0 * k * co - 0.5 * math.pi * s)
+
+
+@njit(cache=True)
+def kappacossqrt(k, c):
+    """(N, N') of k cos sqrt|k|."""
+    r = math.sqrt(abs(k))
+    return k * math.cos(r), math.cos(r) - 0.5 * r * math.sin(r)
+
+
+@njit(cache=True)
+def fixed(k, c):
+    """The constant gain c = -direction of FixedGain."""
+    return c, 0.0
+
+
 @dataclass(frozen=True)
-class KappaSquaredCos(Nussbaum):
+class KappaSquaredCos(Nussbaum, key="kappa2cos"):
     """N(k) = k^2 cos(k), the paper's choice."""
 
-    code = 0
+    compiled = kappa2cos
     formula = "κ² cos κ"
 
     def value_and_derivative(self, kappa):
@@ -54,10 +133,10 @@ class KappaSquaredCos(Nussbaum):
 
 
 @dataclass(frozen=True)
-class KappaSquaredSin(Nussbaum):
+class KappaSquaredSin(Nussbaum, key="kappa2sin"):
     """N(k) = k^2 sin(k)."""
 
-    code = 1
+    compiled = kappa2sin
     formula = "κ² sin κ"
 
     def value_and_derivative(self, kappa):
@@ -66,10 +145,10 @@ class KappaSquaredSin(Nussbaum):
 
 
 @dataclass(frozen=True)
-class ExpSquaredCos(Nussbaum):
+class ExpSquaredCos(Nussbaum, key="expcos"):
     """N(k) = exp(k^2) cos(pi k / 2); it overflows float64 beyond |k| of about 26."""
 
-    code = 2
+    compiled = expcos
     formula = "exp(κ²) cos(πκ/2)"
 
     def value_and_derivative(self, kappa):
@@ -80,10 +159,10 @@ class ExpSquaredCos(Nussbaum):
 
 
 @dataclass(frozen=True)
-class KappaCosSqrt(Nussbaum):
+class KappaCosSqrt(Nussbaum, key="kappacossqrt"):
     """N(k) = k cos(sqrt|k|)."""
 
-    code = 3
+    compiled = kappacossqrt
     formula = "κ cos √|κ|"
 
     def value_and_derivative(self, kappa):
@@ -94,7 +173,7 @@ class KappaCosSqrt(Nussbaum):
 
 
 @dataclass(frozen=True)
-class FixedGain(Nussbaum):
+class FixedGain(Nussbaum, key="fixed"):
     """Not a Nussbaum function: the constant gain N = -direction of an assumed control direction.
 
     With ``direction`` = sign(a) the laws of Scheme 1 become negative feedback (alpha = -s1,
@@ -103,14 +182,15 @@ class FixedGain(Nussbaum):
     """
 
     direction: int = 1
+    compiled = fixed
 
     def __post_init__(self) -> None:
         if self.direction not in (1, -1):
             raise ValueError(f"direction: must be +1 or -1, got {self.direction!r}")
 
     @property
-    def code(self) -> int:  # type: ignore[override]
-        return 4 if self.direction == 1 else 5
+    def parameter(self) -> float:
+        return -float(self.direction)
 
     @property
     def formula(self) -> str:  # type: ignore[override]
@@ -121,16 +201,9 @@ class FixedGain(Nussbaum):
         return np.full_like(k, -float(self.direction)), np.zeros_like(k)
 
 
-_BY_NAME = {
-    "kappa2cos": KappaSquaredCos,
-    "kappa2sin": KappaSquaredSin,
-    "expcos": ExpSquaredCos,
-    "kappacossqrt": KappaCosSqrt,
-}
-
-
 def nussbaum(name: str = "kappa2cos") -> Nussbaum:
-    """Return a Nussbaum function by name: ``kappa2cos``, ``kappa2sin``, ``expcos``, ``kappacossqrt``."""
-    if name not in _BY_NAME:
-        raise ValueError(f"nussbaum: unknown function {name!r}; choose one of {', '.join(_BY_NAME)}")
-    return _BY_NAME[name]()
+    """A registered Nussbaum function by key (``kappa2cos``, ``kappa2sin``, ``expcos``, ``kappacossqrt``, ...)."""
+    if name not in NUSSBAUM or name == "fixed":
+        choices = [k for k in NUSSBAUM if k != "fixed"]
+        raise ValueError(f"nussbaum: unknown function {name!r}; choose one of {', '.join(choices)}")
+    return NUSSBAUM.get(name)()

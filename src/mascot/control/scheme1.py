@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import math
 import types
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 from numba import njit, prange
 
-from .._compiled import fast_tanh, nussbaum_eval, solve_alpha_dot
+from .._compiled import fast_tanh, solve_alpha_dot
 from .._validation import as_float_array, choice, finite_scalar, per_agent, positive
+from ..interface import Signal, StateLayout, signal_rows
+from ..params import param
 from .base import Controller
 from .fuzzy import GaussianFuzzyBasis
 from .nussbaum import KappaSquaredCos, Nussbaum
@@ -25,8 +27,32 @@ GAIN_ROWS = ("rho1", "rho2", "gamma1", "gamma2", "eta1", "eta2", "eps1", "eps2")
 WORK_ROWS = 4
 
 
+PAPER_CENTRES = (2.5, 1.5, 0.5, -0.5, -1.5, -2.5)
+
+
+def _paper_basis() -> GaussianFuzzyBasis:
+    """The paper's six rules: centres 2.5, 1.5, ..., -2.5, width 1."""
+    return GaussianFuzzyBasis(centres=PAPER_CENTRES, widths=1.0)
+
+
+SIGNALS = (
+    Signal("z1", "", "consensus error z_i1", "eq. (12)"),
+    Signal("z2", "1/s", "virtual error z_i2", "eq. (13): v_i - alpha_i"),
+    Signal("alpha", "1/s", "virtual control alpha_i", "eq. (25)"),
+    Signal("alpha_dot", "1/s^2", "alpha_i'", "exact (along the closed loop) or filtered"),
+    Signal("kappa1", "", "Nussbaum argument kappa_i1", "eq. (26)"),
+    Signal("kappa2", "", "Nussbaum argument kappa_i2", "eq. (40)"),
+    Signal("N1", "", "N(kappa_i1)", ""),
+    Signal("N2", "", "N(kappa_i2)", ""),
+    Signal("W1_norm", "", "||W_i1||", "eq. (28)"),
+    Signal("W2_norm", "", "||W_i2||", "eq. (42)"),
+    Signal("alpha_dot_denominator", "", "denominator of the exact alpha_i' equation", "eq. (39); 1 when filtered"),
+)
+S = signal_rows("Scheme1Signal", SIGNALS)
+
+
 @dataclass(frozen=True, eq=False)
-class Scheme1(Controller):
+class Scheme1(Controller, key="scheme1", label="Scheme 1 (this paper)"):
     """Distributed adaptive fuzzy controller with Nussbaum gains, eq. (12)-(42).
 
     Per follower i (each gain a scalar for all agents or one value per agent)::
@@ -65,39 +91,29 @@ class Scheme1(Controller):
         Label used in results and figures.
     """
 
-    basis: GaussianFuzzyBasis
-    rho1: np.ndarray = 50.0
-    rho2: np.ndarray = 10.0
-    gamma1: np.ndarray = 10.0
-    gamma2: np.ndarray = 10.0
-    eta1: np.ndarray = 20.0
-    eta2: np.ndarray = 20.0
-    eps1: np.ndarray = 0.1
-    eps2: np.ndarray = 0.1
-    theta: float = 0.01
-    nussbaum: Nussbaum = field(default_factory=KappaSquaredCos)
-    kappa1_0: np.ndarray = 0.01
-    kappa2_0: np.ndarray = 0.01
-    w1_0: np.ndarray = 0.01
-    w2_0: np.ndarray = 0.01
-    alpha_dot: str = "exact"
-    tau: float = 0.01
+    basis: GaussianFuzzyBasis = param(
+        kind="fuzzy", key="fuzzy", doc="fuzzy basis: Gaussian centres and widths", default_factory=_paper_basis
+    )
+    rho1: np.ndarray = param(50.0, "design gain of alpha, eq. (25)", kind="per_agent", positive=True)
+    rho2: np.ndarray = param(10.0, "design gain of u, eq. (39)", kind="per_agent", positive=True)
+    gamma1: np.ndarray = param(10.0, "adaptation rate of W1, eq. (28)", kind="per_agent", positive=True)
+    gamma2: np.ndarray = param(10.0, "adaptation rate of W2, eq. (42)", kind="per_agent", positive=True)
+    eta1: np.ndarray = param(20.0, "leakage of W1, eq. (28)", kind="per_agent", positive=True)
+    eta2: np.ndarray = param(20.0, "leakage of W2, eq. (42)", kind="per_agent", positive=True)
+    eps1: np.ndarray = param(0.1, "epsilon*_i1 of the regressor (23)", kind="per_agent", positive=True)
+    eps2: np.ndarray = param(0.1, "epsilon*_i2 of the regressor (37)", kind="per_agent", positive=True)
+    theta: float = param(0.01, "smoothing constant vartheta", positive=True)
+    nussbaum: Nussbaum = param(kind="nussbaum", doc="N(kappa)", default_factory=KappaSquaredCos)
+    kappa1_0: np.ndarray = param(0.01, "initial kappa_i1", kind="per_agent")
+    kappa2_0: np.ndarray = param(0.01, "initial kappa_i2", kind="per_agent")
+    w1_0: np.ndarray = param(0.01, "initial W_i1: a number, M+1 numbers, or n rows of M+1", kind="weights")
+    w2_0: np.ndarray = param(0.01, "initial W_i2: a number, M+1 numbers, or n rows of M+1", kind="weights")
+    alpha_dot: str = param("exact", "how alpha' is obtained", kind="choice", options=ALPHA_DOT_MODES)
+    tau: float = param(0.01, "filter time constant of alpha_dot = 'filtered'", positive=True)
     name: str = "scheme1"
 
     _GAINS: ClassVar[tuple[str, ...]] = GAIN_ROWS
-    signal_names: ClassVar[tuple[str, ...]] = (
-        "z1",
-        "z2",
-        "alpha",
-        "alpha_dot",
-        "kappa1",
-        "kappa2",
-        "N1",
-        "N2",
-        "W1_norm",
-        "W2_norm",
-        "alpha_dot_denominator",
-    )
+    signals = SIGNALS
     extrema_signals: ClassVar[tuple[str, ...]] = ("kappa1", "kappa2", "alpha_dot")
     singular_signal: ClassVar[str | None] = "alpha_dot_denominator"
     counter_names: ClassVar[tuple[str, ...]] = ("alpha_dot_ambiguous", "alpha_dot_failures")
@@ -134,9 +150,11 @@ class Scheme1(Controller):
         return k1, k2, weights[0], weights[1]
 
     # ------------------------------------------------------------------ simulator interface
-    def state_size(self, n: int) -> int:
-        """[kappa1, kappa2, W1 (n x (M+1)), W2 (n x (M+1)) (, alpha_f)]."""
-        return 2 * n + 2 * n * (self.basis.n_rules + 1) + (n if self.alpha_dot == "filtered" else 0)
+    def layout(self, n: int) -> StateLayout:
+        """[kappa1, kappa2, W1 (M+1 per agent), W2 (M+1 per agent) (, alpha_f)]."""
+        m1 = self.basis.n_rules + 1
+        blocks = [("kappa1", 1), ("kappa2", 1), ("W1", m1), ("W2", m1)]
+        return StateLayout(*blocks, *([("alpha_f", 1)] if self.alpha_dot == "filtered" else []))
 
     def initial_state(self, n: int) -> np.ndarray:
         """kappa1_0, kappa2_0, w1_0, w2_0 (and alpha_f, set from alpha by ``initial_copies``)."""
@@ -146,29 +164,19 @@ class Scheme1(Controller):
             parts.append(np.zeros(n))
         return np.concatenate(parts)
 
-    def state_label(self, offset: int, n: int) -> tuple[int, str] | None:
-        """kappa_i1, kappa_i2, an entry of W_i1 or W_i2, or alpha_f of agent i."""
-        m1 = self.basis.n_rules + 1
-        if offset < 2 * n:
-            return offset % n, "kappa1" if offset < n else "kappa2"
-        offset -= 2 * n
-        if offset < 2 * n * m1:
-            layer, rest = divmod(offset, n * m1)
-            return rest // m1, f"W{layer + 1}[{rest % m1}]"
-        offset -= 2 * n * m1
-        return (offset, "alpha_f") if offset < n else None
-
     def initial_copies(self, n: int) -> dict[int, str]:
         """alpha_f(0) = alpha(0) in filtered mode."""
         if self.alpha_dot != "filtered":
             return {}
-        return {2 * n + 2 * n * (self.basis.n_rules + 1): "alpha"}
+        return {self.layout(n).offset("alpha_f", n): "alpha"}
 
     def pack(self, problem) -> tuple:
-        """(m, gains (8 x n), centres, 1/widths^2, theta, tau, mode, Nussbaum code, workspace, ratios)."""
+        """(m, gains (8 x n), centres, 1/widths^2, theta, tau, mode, Nussbaum code and parameter,
+        workspace, ratios, block offsets)."""
         n = problem.n
         gains = self.gains(n)
         m = self.basis.n_rules
+        offsets = self.layout(n).offsets(n)
         return (
             np.int64(m),
             np.ascontiguousarray(np.stack([gains[name] for name in GAIN_ROWS])),
@@ -178,8 +186,10 @@ class Scheme1(Controller):
             float(self.tau),
             np.int64(MODE_EXACT if self.alpha_dot == "exact" else MODE_FILTERED),
             np.int64(self.nussbaum.code),
+            float(self.nussbaum.parameter),
             np.zeros((n, WORK_ROWS, m)),
             self._geometric_ratios(problem),
+            np.concatenate([offsets, np.zeros(5 - offsets.size, dtype=np.int64)]),
         )
 
     def _geometric_ratios(self, problem) -> np.ndarray:
@@ -206,18 +216,29 @@ class Scheme1(Controller):
 @njit(cache=True)
 def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
     """Scheme 1, eq. (12)-(42), for every agent (see ``control/base.py`` for the signature)."""
-    n, indptr, indices, weights, pin, a1, a2, act_breaks, act_slopes, act_offsets, leader = plant
-    x, v, xdot, gd, lead = env
-    m, gains, centres, inv_var, theta, tau, mode, nuss_code, work, geometric = q
+    n = plant.n
+    indptr = plant.indptr
+    indices = plant.indices
+    weights = plant.weights
+    pin = plant.pinning
+    a2 = plant.a2
+    x = env.x
+    v = env.v
+    xdot = env.xdot
+    gd = env.gd
+    lead = env.lead
+    nussbaum = env.nussbaum
+    m, gains, centres, inv_var, theta, tau, mode, nuss_code, nuss_c, work, geometric, blocks = q
     xd = lead[0]
     xd1 = lead[1]
     xd2 = lead[2]
     m1 = m + 1
-    k1 = yc[0:n]
-    k2 = yc[n : 2 * n]
-    w1 = yc[2 * n : 2 * n + n * m1]
-    w2 = yc[2 * n + n * m1 : 2 * n + 2 * n * m1]
-    off_af = 2 * n + 2 * n * m1
+    # Block offsets from the layout: kappa1, kappa2, W1, W2 (, alpha_f).
+    k1 = yc[blocks[0] : blocks[0] + n]
+    k2 = yc[blocks[1] : blocks[1] + n]
+    w1 = yc[blocks[2] : blocks[2] + n * m1]
+    w2 = yc[blocks[3] : blocks[3] + n * m1]
+    off_af = blocks[4]
     write_sig = sig.shape[0] > 0
     ambiguous_count = 0.0
     failed_count = 0.0
@@ -308,11 +329,11 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
         s1 = w1[base1 + m] * last1 + rho1 * z1
         for l in range(m):
             s1 += w1[base1 + l] * phi[l]
-        n1, dn1 = nussbaum_eval(nuss_code, k1[i])
+        n1, dn1 = nussbaum(nuss_code, nuss_c, k1[i])
         alpha = n1 * s1
         k1dot = z1 * s1
         z2 = vi - alpha
-        ow1 = 2 * n + base1
+        ow1 = blocks[2] + base1
         w1dot_phi = 0.0
         for l in range(m):
             wd = gamma1 * (phi[l] * z1 - eta1 * w1[base1 + l])
@@ -321,7 +342,7 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
         wd = gamma1 * (last1 * z1 - eta1 * w1[base1 + m])
         dyc[ow1 + m] = wd
         w1dot_phi += wd * last1
-        dyc[i] = k1dot
+        dyc[blocks[0] + i] = k1dot
 
         # Second layer regressor (37) and the part of s2 (39) without alpha'.
         th2 = fast_tanh(eps2 * z2 / theta)
@@ -329,7 +350,7 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
         r = w2[base1 + m] * last2 + (0.5 + rho2) * z2
         for l in range(m):
             r += w2[base1 + l] * phi[l]
-        n2, _ = nussbaum_eval(nuss_code, k2[i])
+        n2, _ = nussbaum(nuss_code, nuss_c, k2[i])
 
         if mode == MODE_EXACT:
             # alpha' = p + q v_i': p along everything but v_i', q = d alpha / d v_i.
@@ -342,7 +363,7 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
             p_i = dn1 * k1dot * s1 + n1 * ds1
             q_i = n1 * dphi_v
             alpha_dot, ambiguous, failed, denominator = solve_alpha_dot(
-                p_i + q_i * gd[i], q_i * a2[i], n2, r, act_breaks[i], act_slopes[i], act_offsets[i]
+                p_i + q_i * gd[i], q_i * a2[i], n2, r, plant.act_breaks[i], plant.act_slopes[i], plant.act_offsets[i]
             )
             if ambiguous:
                 ambiguous_count += 1.0
@@ -355,8 +376,8 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
 
         s2 = r - alpha_dot
         u_out[i] = n2 * s2
-        dyc[n + i] = z2 * s2
-        ow2 = 2 * n + n * m1 + base1
+        dyc[blocks[1] + i] = z2 * s2
+        ow2 = blocks[3] + base1
         w1n = 0.0
         w2n = 0.0
         for l in range(m):
@@ -368,17 +389,17 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
         w2n += w2[base1 + m] ** 2
 
         if write_sig:
-            sig[0, i] = z1
-            sig[1, i] = z2
-            sig[2, i] = alpha
-            sig[3, i] = alpha_dot
-            sig[4, i] = k1[i]
-            sig[5, i] = k2[i]
-            sig[6, i] = n1
-            sig[7, i] = n2
-            sig[8, i] = math.sqrt(w1n)
-            sig[9, i] = math.sqrt(w2n)
-            sig[10, i] = denominator
+            sig[S.z1, i] = z1
+            sig[S.z2, i] = z2
+            sig[S.alpha, i] = alpha
+            sig[S.alpha_dot, i] = alpha_dot
+            sig[S.kappa1, i] = k1[i]
+            sig[S.kappa2, i] = k2[i]
+            sig[S.N1, i] = n1
+            sig[S.N2, i] = n2
+            sig[S.W1_norm, i] = math.sqrt(w1n)
+            sig[S.W2_norm, i] = math.sqrt(w2n)
+            sig[S.alpha_dot_denominator, i] = denominator
     counters[1] += ambiguous_count
     counters[2] += failed_count
 

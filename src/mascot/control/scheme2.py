@@ -15,14 +15,15 @@ normalised; the filter starts at varpi_i(0) = alpha_i(0).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 from numba import njit
 
-from .._compiled import nussbaum_eval
 from .._validation import as_float_array, per_agent, positive
+from ..interface import Signal, StateLayout, signal_rows
+from ..params import param
 from .base import Controller
 from .nussbaum import KappaSquaredCos, Nussbaum
 
@@ -35,8 +36,22 @@ RECONSTRUCTION_NOTE = (
 GAIN_ROWS = ("c1", "c2", "l2", "kappa", "r1", "r2", "gamma", "sigma")
 
 
+SIGNALS = (
+    Signal("z1", "", "consensus error z_i1", ""),
+    Signal("z2", "1/s", "virtual error z_i2", "v_i - varpi_i"),
+    Signal("alpha", "1/s", "virtual control alpha_i", ""),
+    Signal("varpi", "1/s", "filtered virtual control varpi_i", "dynamic surface filter"),
+    Signal("zeta1", "", "Nussbaum argument zeta_i1", ""),
+    Signal("zeta2", "", "Nussbaum argument zeta_i2", ""),
+    Signal("N1", "", "N(zeta_i1)", ""),
+    Signal("N2", "", "N(zeta_i2)", ""),
+    Signal("theta_hat", "", "adaptive scalar theta_i", ""),
+)
+S = signal_rows("Scheme2Signal", SIGNALS)
+
+
 @dataclass(frozen=True, eq=False)
-class Scheme2(Controller):
+class Scheme2(Controller, key="scheme2", label="Scheme 2 (reconstruction, published parameters)"):
     """Reconstructed Scheme 2 (dynamic surface control, one adaptive scalar per agent).
 
     Per follower i, with Gaussian RBF vectors S_i1(Z_i1), S_i2(Z_i2)::
@@ -64,33 +79,23 @@ class Scheme2(Controller):
         Label used in results and figures.
     """
 
-    c1: np.ndarray
-    c2: np.ndarray
-    l2: np.ndarray
-    kappa: np.ndarray = 30.0
-    r1: np.ndarray = 1.5
-    r2: np.ndarray = 1.5
-    gamma: np.ndarray = 1.8
-    sigma: np.ndarray = 0.5
-    centres: np.ndarray = (2.5, 1.5, 0.5, -0.5, -1.5, -2.5)
-    width: float = 1.0
-    nussbaum: Nussbaum = field(default_factory=KappaSquaredCos)
-    zeta1_0: np.ndarray = 0.01
-    zeta2_0: np.ndarray = 0.01
-    theta_0: np.ndarray = 0.0
+    c1: np.ndarray = param(25.0, "first-layer gain", kind="per_agent", positive=True)
+    c2: np.ndarray = param(15.0, "second-layer gain", kind="per_agent", positive=True)
+    l2: np.ndarray = param(10.0, "dynamic surface filter gain (1/time constant)", kind="per_agent", positive=True)
+    kappa: np.ndarray = param(30.0, "Nussbaum adaptation gain", kind="per_agent", positive=True)
+    r1: np.ndarray = param(1.5, "first-layer robustness constant", kind="per_agent", positive=True)
+    r2: np.ndarray = param(1.5, "second-layer robustness constant", kind="per_agent", positive=True)
+    gamma: np.ndarray = param(1.8, "adaptation rate of theta", kind="per_agent", positive=True)
+    sigma: np.ndarray = param(0.5, "leakage of theta", kind="per_agent", positive=True)
+    centres: np.ndarray = param((2.5, 1.5, 0.5, -0.5, -1.5, -2.5), "RBF centres, used rule-wise", kind="numbers")
+    width: float = param(1.0, "RBF width", positive=True)
+    nussbaum: Nussbaum = param(kind="nussbaum", doc="N(zeta)", default_factory=KappaSquaredCos)
+    zeta1_0: np.ndarray = param(0.01, "initial zeta_i1", kind="per_agent")
+    zeta2_0: np.ndarray = param(0.01, "initial zeta_i2", kind="per_agent")
+    theta_0: np.ndarray = param(0.0, "initial theta_i", kind="per_agent")
     name: str = "scheme2"
 
-    signal_names: ClassVar[tuple[str, ...]] = (
-        "z1",
-        "z2",
-        "alpha",
-        "varpi",
-        "zeta1",
-        "zeta2",
-        "N1",
-        "N2",
-        "theta_hat",
-    )
+    signals = SIGNALS
     extrema_signals: ClassVar[tuple[str, ...]] = ("zeta1", "zeta2")
 
     def __post_init__(self) -> None:
@@ -121,9 +126,9 @@ class Scheme2(Controller):
         )
 
     # ------------------------------------------------------------------ simulator interface
-    def state_size(self, n: int) -> int:
+    def layout(self, n: int) -> StateLayout:
         """[zeta1, zeta2, varpi, theta_hat], n each."""
-        return 4 * n
+        return StateLayout(("zeta1", 1), ("zeta2", 1), ("varpi", 1), ("theta_hat", 1))
 
     def initial_state(self, n: int) -> np.ndarray:
         """zeta1_0, zeta2_0, varpi (set from alpha by ``initial_copies``), theta_0."""
@@ -138,10 +143,10 @@ class Scheme2(Controller):
 
     def initial_copies(self, n: int) -> dict[int, str]:
         """varpi(0) = alpha(0)."""
-        return {2 * n: "alpha"}
+        return {self.layout(n).offset("varpi", n): "alpha"}
 
     def pack(self, problem) -> tuple:
-        """(gains (8 x n), centres, 1/width^2, Nussbaum code)."""
+        """(gains (8 x n), centres, 1/width^2, Nussbaum code and parameter)."""
         n = problem.n
         gains = np.stack([per_agent(name, getattr(self, name), n) for name in GAIN_ROWS])
         return (
@@ -149,6 +154,7 @@ class Scheme2(Controller):
             np.ascontiguousarray(self.centres, dtype=np.float64),
             1.0 / float(self.width) ** 2,
             np.int64(self.nussbaum.code),
+            float(self.nussbaum.parameter),
         )
 
     def describe(self) -> dict:
@@ -169,9 +175,16 @@ def _rbf_norm2(s_sum, s_sq, count, centres, inv_var):
 @njit(cache=True)
 def scheme2_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
     """Reconstructed Scheme 2 for every agent (see ``control/base.py`` for the signature)."""
-    n, indptr, indices, weights, pin, a1, a2, act_breaks, act_slopes, act_offsets, leader = plant
-    x, v, xdot, gd, lead = env
-    gains, centres, inv_var, nuss_code = q
+    n = plant.n
+    indptr = plant.indptr
+    indices = plant.indices
+    weights = plant.weights
+    pin = plant.pinning
+    x = env.x
+    v = env.v
+    lead = env.lead
+    nussbaum = env.nussbaum
+    gains, centres, inv_var, nuss_code, nuss_c = q
     xd = lead[0]
     xd1 = lead[1]
     write_sig = sig.shape[0] > 0
@@ -202,7 +215,7 @@ def scheme2_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
         s1 = _rbf_norm2(s_sum, s_sq, count, centres, inv_var)
         g1 = s1 / (2.0 * r1 * r1)
         abar1 = -c1 * z1 - z1 * theta * g1
-        n1, _ = nussbaum_eval(nuss_code, zeta1)
+        n1, _ = nussbaum(nuss_code, nuss_c, zeta1)
         alpha = n1 * abar1
         varpi_dot = l2 * (alpha - varpi)
         z2 = v[i] - varpi
@@ -211,22 +224,22 @@ def scheme2_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
         s2 = _rbf_norm2(s_sum2, s_sq2, 4.0, centres, inv_var)
         g2 = s2 / (2.0 * r2 * r2)
         abar2 = -c2 * z2 - z2 * theta * g2
-        n2, _ = nussbaum_eval(nuss_code, zeta2)
+        n2, _ = nussbaum(nuss_code, nuss_c, zeta2)
         u_out[i] = n2 * abar2
         dyc[i] = kappa * z1 * abar1
         dyc[n + i] = kappa * z2 * abar2
         dyc[2 * n + i] = varpi_dot
         dyc[3 * n + i] = gamma * (z1 * z1 * g1 + z2 * z2 * g2) - sigma * theta
         if write_sig:
-            sig[0, i] = z1
-            sig[1, i] = z2
-            sig[2, i] = alpha
-            sig[3, i] = varpi
-            sig[4, i] = zeta1
-            sig[5, i] = zeta2
-            sig[6, i] = n1
-            sig[7, i] = n2
-            sig[8, i] = theta
+            sig[S.z1, i] = z1
+            sig[S.z2, i] = z2
+            sig[S.alpha, i] = alpha
+            sig[S.varpi, i] = varpi
+            sig[S.zeta1, i] = zeta1
+            sig[S.zeta2, i] = zeta2
+            sig[S.N1, i] = n1
+            sig[S.N2, i] = n2
+            sig[S.theta_hat, i] = theta
 
 
 Scheme2.kernel = scheme2_kernel

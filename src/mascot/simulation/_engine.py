@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..control.base import Controller
+from ..interface import Plant
+from ..problem.faults import pieces_per_agent, schedule_for
 from ..problem.problem import Problem
 
 PLANT_SIGNALS = ("x", "v", "x_d", "dx", "u", "uF")
@@ -17,25 +19,29 @@ PLANT_SIGNALS = ("x", "v", "x_d", "dx", "u", "uF")
 WORK_ROWS = 8
 
 
-def pack_plant(problem: Problem) -> tuple:
-    """(n, indptr, indices, weights, pinning, a1, a2, act_breaks, act_slopes, act_offsets, leader)."""
-    n = problem.n
-    # The pieces at t = 0; a time-varying actuator's schedule rewrites them at every time.
-    breaks, slopes, offsets = problem.actuator.pieces(0.0)
+def pack_plant(problem: Problem) -> Plant:
+    """The ``Plant`` record of ``problem`` (each follower's actuator pieces at t = 0)."""
+    # A time-varying actuator's schedule rewrites the pieces at every time.
+    breaks, slopes, offsets = pieces_per_agent(problem.actuators, 0.0)
     indptr, indices, weights = problem.graph.csr
-    return (
-        np.int64(n),
+    return Plant(
+        np.int64(problem.n),
         indptr,
         indices,
         weights,
         np.ascontiguousarray(problem.graph.pinning, dtype=np.float64),
         np.ascontiguousarray(problem.agents.a1, dtype=np.float64),
         np.ascontiguousarray(problem.agents.a2, dtype=np.float64),
-        np.ascontiguousarray(np.tile(breaks, (n, 1)), dtype=np.float64).reshape(n, breaks.size),
-        np.ascontiguousarray(np.tile(slopes, (n, 1)), dtype=np.float64),
-        np.ascontiguousarray(np.tile(offsets, (n, 1)), dtype=np.float64),
+        np.ascontiguousarray(breaks, dtype=np.float64),
+        np.ascontiguousarray(slopes, dtype=np.float64),
+        np.ascontiguousarray(offsets, dtype=np.float64),
         problem.leader.packed(),
     )
+
+
+def schedule(problem: Problem):
+    """The fault schedule of ``problem``'s actuators (None when every one is constant)."""
+    return schedule_for(problem.actuators)
 
 
 def pack(problem: Problem, controller: Controller) -> tuple:

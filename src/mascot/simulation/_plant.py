@@ -31,7 +31,9 @@ import numba
 import numpy as np
 
 from .. import _compiled
+from ..interface import Env, Plant
 from . import _monitor, _solver
+from ._engine import PLANT_SIGNALS
 
 PLANT_NAMES = ("f", "g", "delta1", "delta2", "actuator")
 # Module-level integers of _solver.py that the solver loop reads (numba freezes them as constants).
@@ -57,9 +59,11 @@ import math
 import numpy as np
 from numba import njit, prange
 from mascot._compiled import actuator_eval, leader_eval
+from mascot.interface import Env, Plant
 from mascot.simulation._monitor import classify_failure, record_step
 from mascot.simulation._solver import {constants}
-from {kernel_module} import {kernel_name} as controller_kernel
+from {kernel_module} import {kernel_name} as _kernel
+{nussbaum_imports}
 """
 
 # The closed loop: plant terms, the controller kernel, the actuator, and every signal row.
@@ -67,10 +71,10 @@ _TEMPLATE = """
 @njit(cache=CACHE)
 def rhs(t, y, p, dy, sig, counters):
     plant, q, work = p
-    plant_actuator(t, plant[7], plant[8], plant[9])
-    n = plant[0]
-    a1 = plant[5]
-    a2 = plant[6]
+    plant_actuator(t, plant.act_breaks, plant.act_slopes, plant.act_offsets)
+    n = plant.n
+    a1 = plant.a1
+    a2 = plant.a2
     x = y[0:n]
     v = y[n : 2 * n]
     fx = work[0, :n]
@@ -85,7 +89,7 @@ def rhs(t, y, p, dy, sig, counters):
     gx[:] = plant_g(x, v)
     d1x[:] = plant_delta1(t)
     d2x[:] = plant_delta2(t)
-    xd, xd1, xd2 = leader_eval(t, plant[10])
+    xd, xd1, xd2 = leader_eval(t, plant.leader)
     lead[0] = xd
     lead[1] = xd1
     lead[2] = xd2
@@ -95,9 +99,10 @@ def rhs(t, y, p, dy, sig, counters):
         dy[i] = xdot[i]
     counters[0] += 1.0
     write_sig = sig.shape[0] > 0
-    controller_kernel(t, y[2 * n :], plant, (x, v, xdot, gd, lead), q, dy[2 * n :], u, sig[6:], counters)
+    env = Env(x, v, xdot, gd, lead, nussbaum)
+    controller_kernel(t, y[2 * n :], plant, env, q, dy[2 * n :], u, sig[N_PLANT_SIGNALS:], counters)
     for i in range(n):
-        uf = actuator_eval(u[i], plant[7][i], plant[8][i], plant[9][i])
+        uf = actuator_eval(u[i], plant.act_breaks[i], plant.act_slopes[i], plant.act_offsets[i])
         dy[n + i] = a2[i] * uf + gd[i]
         if write_sig:
             sig[0, i] = x[i]
@@ -106,6 +111,7 @@ def rhs(t, y, p, dy, sig, counters):
             sig[3, i] = x[i] - xd
             sig[4, i] = u[i]
             sig[5, i] = uf
+            # Rows in the order of PLANT_SIGNALS (N_PLANT_SIGNALS of them).
 
 
 @njit(cache=CACHE)
@@ -133,19 +139,33 @@ def _identity(func) -> object:
     return getattr(func, "__mascot_source__", None) or func
 
 
-def _batch_source(n_plant: int, n_q: int) -> str:
+def _nussbaum_source(classes: tuple) -> str:
+    """``nussbaum(code, c, k)``: the compiled functions of ``classes``, selected by their registry code."""
+    lines = ["@njit(cache=CACHE)", "def nussbaum(code, c, k):"]
+    if not classes:
+        lines.append("    return 0.0, 0.0")
+    for cls in classes[:-1]:
+        lines.append(f"    if code == {cls.code}:")
+        lines.append(f"        return nussbaum_{cls.code}(k, c)")
+    if classes:
+        lines.append(f"    return nussbaum_{classes[-1].code}(k, c)")
+    return "\n".join(lines) + "\n"
+
+
+def _batch_source(n_q: int) -> str:
     """``run_batch``: every run of a batch in a parallel compiled loop, each with its own steps.
 
-    Every entry of the plant and controller tuples comes stacked along a leading run axis.
+    Every field of the plant and every entry of the controller tuple comes stacked along a
+    leading run axis.
     """
-    plant = ", ".join(f"PL[{k}][r]" for k in range(n_plant))
+    plant = "Plant(" + ", ".join(f"PL.{name}[r]" for name in Plant._fields) + ")"
     q = ", ".join(f"Q[{k}][r]" for k in range(n_q)) + ("," if n_q == 1 else "")
     return f"""
 @njit(parallel=True, cache=CACHE)
 def run_batch(PL, Q, W, Y, FY, ST, grid, OUT, tab, rtol, atol, order, max_steps, max_abs, C, t0, t1, M):
     SIG, TRACK, ENV, PEAK, PEAK_T, SING_ROW, DIAG, INFO, INTEGRAND_ROWS, INTEGRALS, PREVIOUS = M
     for r in prange(Y.shape[0]):
-        p = (({plant}), ({q}), W[r])
+        p = ({plant}, ({q}), W[r])
         mon = (SIG[r], TRACK, ENV[r], PEAK[r], PEAK_T[r], SING_ROW, DIAG[r], INFO[r], INTEGRAND_ROWS, INTEGRALS[r],
                PREVIOUS[r])
         rhs(t0, Y[r], p, FY[r], np.empty((0, 0)), C[r])
@@ -193,11 +213,14 @@ def _portable_source(func: Callable, new_name: str) -> str | None:
     """Source of ``func`` renamed ``new_name``, if it can live in another module unchanged."""
     generated = getattr(func, "__mascot_source__", None)
     if generated is not None:
-        # Written by mascot itself (an expression or a fault schedule): only numpy and numbers.
-        node = ast.parse(generated).body[0]
+        # Written by mascot itself (an expression or a fault schedule): numpy, numbers and
+        # mascot's own compiled helpers.
+        body = ast.parse(generated).body
+        node = next(item for item in body if isinstance(item, ast.FunctionDef))
+        imports = [ast.unparse(item) for item in body if isinstance(item, ast.ImportFrom)]
         node.name = new_name
         node.decorator_list = [ast.parse("njit(cache=CACHE)", mode="eval").body]
-        return "import numpy as np\n" + ast.unparse(node)
+        return "\n".join(["import numpy as np", *imports, ast.unparse(node)])
     if isinstance(func, numba.core.registry.CPUDispatcher):
         func = func.py_func
     if not isinstance(func, types.FunctionType) or func.__closure__ or func.__defaults__ or func.__kwdefaults__:
@@ -228,7 +251,7 @@ def _portable_source(func: Callable, new_name: str) -> str | None:
 
 
 def _kernel_location(kernel: Callable) -> tuple[str, str] | None:
-    """(module, name) from which a generated module can import the controller kernel, if any."""
+    """(module, name) from which a generated module can import a compiled function, if any."""
     module_name = getattr(kernel, "__module__", None)
     name = getattr(getattr(kernel, "py_func", kernel), "__name__", None)
     module = sys.modules.get(module_name or "")
@@ -239,7 +262,19 @@ def _kernel_location(kernel: Callable) -> tuple[str, str] | None:
     return module_name, name
 
 
-def _in_memory(funcs: dict[str, Callable], kernel: Callable, n_q: int) -> PlantKernels:
+def kernel_dispatcher(location: tuple[str, str]):
+    """The compiled kernel at (module, name)."""
+    return getattr(sys.modules[location[0]], location[1])
+
+
+def _inlined(kernel: Callable) -> Callable:
+    """The kernel for rhs: inlined into it unless compiled for parallel threads (see ``_on_disk``)."""
+    if getattr(kernel, "targetoptions", {}).get("parallel", False):
+        return kernel
+    return numba.njit(inline="always")(getattr(kernel, "py_func", kernel))
+
+
+def _in_memory(funcs: dict[str, Callable], kernel: Callable, n_q: int, nussbaums: tuple) -> PlantKernels:
     namespace = {
         "np": np,
         "math": math,
@@ -250,28 +285,51 @@ def _in_memory(funcs: dict[str, Callable], kernel: Callable, n_q: int) -> PlantK
         "leader_eval": _compiled.leader_eval,
         "record_step": _monitor.record_step,
         "classify_failure": _monitor.classify_failure,
-        "controller_kernel": kernel,
+        "controller_kernel": _inlined(kernel),
+        "Plant": Plant,
+        "Env": Env,
+        "N_PLANT_SIGNALS": len(PLANT_SIGNALS),
         **{name: getattr(_solver, name) for name in _SOLVER_CONSTANTS},
+        **{f"nussbaum_{cls.code}": cls.compiled for cls in nussbaums},
     }
     for name in PLANT_NAMES:
         func = funcs[name]
         if not isinstance(func, numba.core.registry.CPUDispatcher):
             func = numba.njit(getattr(func, "py_func", func))
         namespace[f"plant_{name}"] = func
-    text = _TEMPLATE + "\n\n" + _solver_source() + _batch_source(11, n_q)
+    text = _nussbaum_source(nussbaums) + _TEMPLATE + "\n\n" + _solver_source() + _batch_source(n_q)
     exec(compile(text, "<mascot plant>", "exec"), namespace)
     names = ("rhs", "derive", "initial_step", "advance")
     return PlantKernels(*(namespace[k] for k in names), False, namespace["run_batch"])
 
 
-def _on_disk(sources: list[str], location: tuple[str, str], n_q: int) -> PlantKernels:
-    body = "\n\n\n".join(sources) + "\n\n" + _TEMPLATE + "\n\n" + _solver_source() + _batch_source(11, n_q)
-    header = _HEADER.format(constants=", ".join(_SOLVER_CONSTANTS), kernel_module=location[0], kernel_name=location[1])
-    text = header + "CACHE = True\n\n\n" + body
+def _on_disk(sources: list[str], location: tuple[str, str], n_q: int, nussbaums: tuple, places: list) -> PlantKernels:
+    body = "\n\n\n".join(sources) + "\n\n" + _nussbaum_source(nussbaums) + _TEMPLATE + "\n\n" + _solver_source()
+    body += _batch_source(n_q)
+    imports = "\n".join(
+        f"from {module} import {name} as nussbaum_{cls.code}"
+        for cls, (module, name) in zip(nussbaums, places, strict=True)
+    )
+    header = _HEADER.format(
+        constants=", ".join(_SOLVER_CONSTANTS),
+        kernel_module=location[0],
+        kernel_name=location[1],
+        nussbaum_imports=imports,
+    )
+    # The kernel is inlined into rhs (numba IR), so env.nussbaum is a direct call and rhs stays
+    # cacheable; a parallel kernel cannot be inlined into the serial rhs, and passing the
+    # dispatch to it embeds an address, so its module is compiled in memory every process.
+    inline = not getattr(kernel_dispatcher(location), "targetoptions", {}).get("parallel", False)
+    kernel_line = (
+        'controller_kernel = njit(inline="always")(_kernel.py_func)\n' if inline else "controller_kernel = _kernel\n"
+    )
+    text = header + f"CACHE = {inline}\nN_PLANT_SIGNALS = {len(PLANT_SIGNALS)}\n" + kernel_line + "\n\n" + body
     digest = hashlib.sha256()
     digest.update(text.encode())
     # numba's cache does not see changes in imported code, so their sources enter the name.
-    for module in (_compiled, _monitor, _solver, sys.modules[location[0]]):
+    modules = {_compiled, _monitor, _solver, sys.modules[location[0]], *(sys.modules[m] for m, _ in places)}
+    modules.add(sys.modules["mascot.interface"])
+    for module in sorted(modules, key=lambda m: m.__name__):
         digest.update(Path(module.__file__).read_bytes())
     name = f"mascot_plant_{digest.hexdigest()[:20]}"
     if name in sys.modules:
@@ -291,26 +349,31 @@ def _on_disk(sources: list[str], location: tuple[str, str], n_q: int) -> PlantKe
     return PlantKernels(module.rhs, module.derive, module.initial_step, module.advance, True, module.run_batch)
 
 
-def plant_kernels(agents, kernel: Callable, schedule: Callable | None = None, n_q: int = 1) -> PlantKernels:
+def plant_kernels(
+    agents, kernel: Callable, schedule: Callable | None = None, n_q: int = 1, nussbaums: tuple = ()
+) -> PlantKernels:
     """The compiled functions for the plant functions, fault schedule and controller kernel.
 
-    Memoised per process; ``schedule`` is ``Actuator.schedule()`` (None for a constant one) and
-    ``n_q`` the length of the controller's packed parameters (for ``run_batch``).
+    Memoised per process; ``schedule`` is ``schedule_for(actuators)`` (None for constant ones),
+    ``n_q`` the length of the controller's packed parameters (for ``run_batch``) and
+    ``nussbaums`` the Nussbaum classes the controllers hold (``env.nussbaum`` dispatches over them).
     """
+    nussbaums = tuple(sorted(set(nussbaums), key=lambda cls: cls.code))
     funcs = _plant_functions(agents, schedule)
-    key = (*(_identity(funcs[name]) for name in PLANT_NAMES), kernel, n_q)
+    key = (*(_identity(funcs[name]) for name in PLANT_NAMES), kernel, n_q, nussbaums)
     with _LOCK:
         if key in _LOADED:
             return _LOADED[key]
         sources = [_portable_source(funcs[name], f"plant_{name}") for name in PLANT_NAMES]
         location = _kernel_location(kernel)
+        places = [_kernel_location(cls.compiled) for cls in nussbaums]
         kernels = None
-        if location is not None and all(s is not None for s in sources):
+        if location is not None and all(s is not None for s in sources) and all(places):
             try:
-                kernels = _on_disk(sources, location, n_q)
+                kernels = _on_disk(sources, location, n_q, nussbaums, places)
             except OSError:
                 kernels = None  # an unwritable cache folder: compile in memory instead
         if kernels is None:
-            kernels = _in_memory(funcs, kernel, n_q)
+            kernels = _in_memory(funcs, kernel, n_q, nussbaums)
         _LOADED[key] = kernels
         return kernels

@@ -15,8 +15,10 @@ import numpy as np
 
 from ..analysis.metrics import tracking_metrics
 from ..control.base import Controller
+from ..interface import Plant
 from ..problem.problem import Problem
 from . import _solver
+from ._engine import schedule
 from ._plant import plant_kernels
 from .result import SimulationResult
 from .simulate import NON_FINITE, SHARED_WATCH, SolverOptions, _grid, _Run, finish_run, start_run
@@ -59,6 +61,10 @@ def apply_variation(problem: Problem, controller: Controller, variation: dict) -
         {"agents": agents_kw, "fault": fault_kw, "controller": ctrl_kw}[section][name] = value
     try:
         agents = replace(problem.agents, **agents_kw) if agents_kw else problem.agents
+        if fault_kw and problem.shared_actuator is None:
+            raise ValueError(
+                f"variations: {sorted(fault_kw)} need one fault for every follower; this problem gives each its own"
+            )
         actuator = replace(problem.actuator, **fault_kw) if fault_kw else problem.actuator
         controller = replace(controller, **ctrl_kw) if ctrl_kw else controller
     except TypeError as exc:
@@ -66,9 +72,9 @@ def apply_variation(problem: Problem, controller: Controller, variation: dict) -
     return replace(problem, agents=agents, actuator=actuator), controller
 
 
-def _schedule_key(actuator):
-    schedule = actuator.schedule()
-    return None if schedule is None else schedule.__mascot_source__
+def _schedule_key(problem: Problem):
+    func = schedule(problem)
+    return None if func is None else func.__mascot_source__
 
 
 def check_same_structure(base: Problem, varied: Problem, variation: dict) -> None:
@@ -78,7 +84,7 @@ def check_same_structure(base: Problem, varied: Problem, variation: dict) -> Non
             raise ValueError(f"variations: agents.{name} must be the same in every run (it is compiled once)")
     if varied.graph is not base.graph:
         raise ValueError("variations: the graph must be the same in every run")
-    if _schedule_key(varied.actuator) != _schedule_key(base.actuator):
+    if _schedule_key(varied) != _schedule_key(base):
         raise ValueError(
             f"variations: {sorted(k for k in variation if k.startswith('fault.'))} change the compiled schedule of "
             "a time-varying fault; run such variants in separate batches"
@@ -142,14 +148,22 @@ def simulate_batch(
     for first in range(0, len(variations), chunk_size):
         chunk = variations[first : first + chunk_size]
         pairs = [apply_variation(problem, controller, v) for v in chunk]
+        if kernels is None:
+            # The compiled Nussbaum dispatch covers every function any run holds.
+            all_pairs = [apply_variation(problem, controller, v) for v in variations] if first == 0 else pairs
+            nussbaums = tuple({cls for _, ctrl in all_pairs for cls in ctrl.nussbaum_functions()})
         for variation, (prob, _) in zip(chunk, pairs, strict=True):
             check_same_structure(problem, prob, variation)
         if kernels is None:
             kernels = plant_kernels(
-                problem.agents, type(controller).kernel, problem.actuator.schedule(), len(controller.pack(problem))
+                problem.agents,
+                type(controller).kernel,
+                schedule(problem),
+                len(controller.pack(problem)),
+                nussbaums,
             )
         runs = [start_run(prob, ctrl, kernels, grid, t0, t1) for prob, ctrl in pairs]
-        plant = _stack([r.p[0] for r in runs], "plant")
+        plant = Plant(*_stack([r.p[0] for r in runs], "plant"))
         q = _stack([r.p[1] for r in runs], "controller")
         work = np.ascontiguousarray(np.stack([r.p[2] for r in runs]))
         y = np.ascontiguousarray(np.stack([r.y for r in runs]))
@@ -180,7 +194,7 @@ def simulate_batch(
                 problem,
                 grid,
                 _Run(
-                    (tuple(a[r] for a in plant), tuple(a[r] for a in q), work[r]),
+                    (Plant(*(a[r] for a in plant)), tuple(a[r] for a in q), work[r]),
                     y[r], fy[r], counters[r],
                     tuple(m if k in SHARED_WATCH else m[r] for k, m in enumerate(mon)),
                     st[r], out[r], run.finite,

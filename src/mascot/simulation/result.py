@@ -9,30 +9,54 @@ import numpy as np
 
 __all__ = ["SimulationResult", "SimulationError", "SIGNAL_UNITS", "Extrema", "Verification"]
 
-# Units and descriptions used by the xarray export and the figures.
-SIGNAL_UNITS = {
+# The plant's signals; a controller's come from its ``signals`` table (see ``signal_units``).
+PLANT_SIGNAL_UNITS = {
     "x": ("position x_i", ""),
     "v": ("velocity v_i", "1/s"),
     "x_d": ("leader x_d", ""),
     "dx": ("tracking error x_i - x_d", ""),
-    "z1": ("consensus error z_i1", ""),
-    "z2": ("virtual error z_i2", "1/s"),
-    "alpha": ("virtual control alpha_i", "1/s"),
-    "alpha_dot": ("alpha_i'", "1/s^2"),
     "u": ("control input u_i", ""),
     "uF": ("actuator output uF_i", ""),
-    "kappa1": ("Nussbaum argument kappa_i1", ""),
-    "kappa2": ("Nussbaum argument kappa_i2", ""),
-    "N1": ("N(kappa_i1)", ""),
-    "N2": ("N(kappa_i2)", ""),
-    "W1_norm": ("||W_i1||", ""),
-    "W2_norm": ("||W_i2||", ""),
-    "alpha_dot_denominator": ("denominator of the exact alpha_i' equation", ""),
-    "varpi": ("filtered virtual control varpi_i", "1/s"),
-    "zeta1": ("Nussbaum argument zeta_i1", ""),
-    "zeta2": ("Nussbaum argument zeta_i2", ""),
-    "theta_hat": ("adaptive scalar theta_i", ""),
 }
+
+
+def signal_units() -> dict[str, tuple[str, str]]:
+    """{signal: (label, unit)} of the plant and of every registered controller."""
+    from ..registry import CONTROLLERS
+
+    out = dict(PLANT_SIGNAL_UNITS)
+    for _, cls in CONTROLLERS.items():
+        for sig in getattr(cls, "signals", ()):
+            out.setdefault(sig.name, (sig.label or sig.name, sig.unit))
+    return out
+
+
+class _Units(dict):
+    """``SIGNAL_UNITS``: looked up afresh, so a scheme defined later is found."""
+
+    def get(self, key, default=None):
+        return signal_units().get(key, default)
+
+    def __getitem__(self, key):
+        return signal_units()[key]
+
+    def __contains__(self, key):
+        return key in signal_units()
+
+    def __iter__(self):
+        return iter(signal_units())
+
+    def __len__(self):
+        return len(signal_units())
+
+    def items(self):
+        return signal_units().items()
+
+    def keys(self):
+        return signal_units().keys()
+
+
+SIGNAL_UNITS = _Units()
 
 
 class SimulationError(RuntimeError):

@@ -12,7 +12,7 @@ from .._validation import MAX_OUTPUT_TIMES, choice, finite_scalar
 from ..control.base import Controller
 from ..problem.problem import Problem
 from . import _solver
-from ._engine import initial_state, pack, signal_names, start_filters
+from ._engine import initial_state, pack, schedule, signal_names, start_filters
 from ._monitor import (
     CP_NEW,
     CP_OLD,
@@ -175,14 +175,18 @@ def simulate(
     grid = _grid(t0, t1, saveat, max_output_times)
     _check_output_memory(grid.size, problem, controller, max_output_bytes)
     try:
-        problem.actuator.check_horizon(t0, t1)
+        problem.check_horizon(t0, t1)
     except ValueError as exc:
         raise ValueError(f"fault: {exc} (checked every 1 ms of the horizon)") from None
 
     start = time.perf_counter()
     p = pack(problem, controller)
     kernels = plant_kernels(
-        problem.agents, _kernel_for(controller, problem.n, solver), problem.actuator.schedule(), len(p[1])
+        problem.agents,
+        _kernel_for(controller, problem.n, solver),
+        schedule(problem),
+        len(p[1]),
+        controller.nussbaum_functions(),
     )
     try:
         run = start_run(problem, controller, kernels, grid, t0, t1, p)

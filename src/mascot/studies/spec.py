@@ -45,19 +45,10 @@ import numpy as np
 import tomli_w
 
 from .. import __version__
-from ..scenario import (
-    BUILTIN,
-    Scenario,
-    ScenarioError,
-    _check_output_times,
-    _kind,
-    _Reader,
-    builtin_scenario,
-    load_scenario,
-    parse_toml,
-    read_text,
-    shipped_text,
-)
+from ..reader import Reader as _Reader
+from ..reader import kind_of as _kind
+from ..reader import parse_toml, read_text, shipped_text
+from ..scenario import BUILTIN, Scenario, ScenarioError, builtin_scenario, check_output_times, load_scenario
 from ..simulation._engine import initial_state
 from ..simulation.batch import apply_variation, check_same_structure
 
@@ -97,8 +88,7 @@ class SweepError(ScenarioError):
 
 
 class _SweepReader(_Reader):
-    def fail(self, path: str, reason: str):
-        raise SweepError(f"{self.source}: {path}: {reason}")
+    error = SweepError
 
 
 @dataclass(frozen=True, eq=False)
@@ -208,7 +198,7 @@ def _check_key(r: _Reader, key: str, path: str, scenario: Scenario) -> None:
     section, _, field = key.partition(".")
     allowed = {
         "agents": AGENT_FIELDS,
-        "fault": _numeric_fields(scenario.problem.actuator),
+        "fault": _numeric_fields(scenario.problem.shared_actuator) if scenario.problem.shared_actuator else (),
         "controller": _numeric_fields(scenario.controller),
     }
     if section not in allowed or not field:
@@ -393,9 +383,9 @@ def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = Fal
         r.fail(
             where, f"the output step {settings.get('saveat', scenario.saveat):g} s exceeds the horizon {horizon:g} s"
         )
-    _check_output_times(r, "saveat" if "saveat" in raw else "t1", horizon, settings.get("saveat", scenario.saveat))
+    check_output_times(r, "saveat" if "saveat" in raw else "t1", horizon, settings.get("saveat", scenario.saveat))
     try:
-        scenario.problem.actuator.check_horizon(scenario.t0, scenario.t0 + horizon)
+        scenario.problem.check_horizon(scenario.t0, scenario.t0 + horizon)
     except ValueError as exc:
         r.fail("t1", f"the base's fault over this horizon: {exc}")
     grid = _grid(r, raw.get("grid", {}), scenario)

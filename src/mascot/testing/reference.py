@@ -19,9 +19,9 @@ from ..problem.problem import Problem
 __all__ = ["reference_alpha", "reference_simulate", "ReferenceModel"]
 
 
-def _nussbaum(code: int, k: float) -> tuple[float, float]:
+def _nussbaum(key: str, k: float) -> tuple[float, float]:
     # Only the paper's function is transcribed here; others are checked by their own tests.
-    if code != 0:
+    if key != "kappa2cos":
         raise NotImplementedError("the reference transcribes only N(k) = k^2 cos k")
     return k * k * np.cos(k), 2 * k * np.cos(k) - k * k * np.sin(k)
 
@@ -118,14 +118,14 @@ class ReferenceModel:
             phi, jac = self.fuzzy(X)
             Phi1 = np.append(phi, g["eps1"] * np.tanh(g["eps1"] * z1 / c.theta) - xd1)
             s1 = w1[i] @ Phi1 + g["rho1"] * z1
-            N1, dN1 = _nussbaum(c.nussbaum.code, k1[i])
+            N1, dN1 = _nussbaum(c.nussbaum.key, k1[i])
             alpha = N1 * s1
             z2 = v[i] - alpha
             Phi2 = np.append(phi, g["eps2"] * np.tanh(g["eps2"] * z2 / c.theta))
             dw1[i] = g["gamma1"] * (Phi1 * z1 - g["eta1"] * w1[i])
             k1dot = z1 * s1
             r = w2[i] @ Phi2 + 0.5 * z2 + g["rho2"] * z2
-            N2, _ = _nussbaum(c.nussbaum.code, k2[i])
+            N2, _ = _nussbaum(c.nussbaum.key, k2[i])
             if c.alpha_dot != "exact":
                 raise NotImplementedError("the reference transcribes exact alpha-dot only")
             # Input derivative without v_i' (column 1 of the Jacobian carries v_i).

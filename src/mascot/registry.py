@@ -1,0 +1,83 @@
+"""One registry per family of components, filled when a class is defined.
+
+A subclass names its key where it is defined (``class MyScheme(Controller, key="my-scheme")``)
+and from then on the scenario reader, sweep keys, ``mascot compare --schemes``, labels, units,
+metrics and ``mascot init``'s template find it. Nothing else is edited.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Callable, Iterator
+from typing import Any
+
+__all__ = ["Registry", "CONTROLLERS", "FAULTS", "NUSSBAUM", "LEADERS", "GRAPH_BUILDERS"]
+
+
+class Registry:
+    """Members of one family by key, in the order they were defined."""
+
+    def __init__(self, family: str):
+        self.family = family
+        self._members: dict[str, Any] = {}
+
+    def add(self, key: str, member: Any) -> int:
+        """Register ``member`` under ``key``; returns its code (its position, stable per process)."""
+        if not isinstance(key, str) or not key or key != key.strip():
+            raise ValueError(f"key: a {self.family} key must be a non-empty string, got {key!r}")
+        old = self._members.get(key)
+        if old is not None and _qualname(old) != _qualname(member):
+            raise ValueError(f"key: {self.family} {key!r} is already registered by {_qualname(old)}")
+        self._members[key] = member  # a module reloaded re-registers its own class
+        return list(self._members).index(key)
+
+    def get(self, key: str) -> Any:
+        """The member registered as ``key`` (ValueError with a hint if none)."""
+        if key not in self._members:
+            raise ValueError(self.unknown(key))
+        return self._members[key]
+
+    def unknown(self, key: object) -> str:
+        """The message for an unknown key: what was given, the closest key and every choice."""
+        close = difflib.get_close_matches(str(key), list(self._members), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        return f"unknown {self.family} {key!r}{hint}; choose one of {', '.join(self._members)}"
+
+    def code(self, key: str) -> int:
+        """The integer code of ``key`` (for compiled dispatch)."""
+        return list(self._members).index(key)
+
+    def keys(self) -> tuple[str, ...]:
+        return tuple(self._members)
+
+    def items(self) -> Iterator[tuple[str, Any]]:
+        return iter(list(self._members.items()))
+
+    def __contains__(self, key: object) -> bool:
+        return key in self._members
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(list(self._members))
+
+    def __len__(self) -> int:
+        return len(self._members)
+
+    def decorator(self, key: str) -> Callable:
+        """``@REGISTRY.decorator("key")``: register a function (leaders, graph builders)."""
+
+        def register(func):
+            self.add(key, func)
+            return func
+
+        return register
+
+
+def _qualname(member: Any) -> str:
+    return f"{getattr(member, '__module__', '?')}.{getattr(member, '__qualname__', repr(member))}"
+
+
+CONTROLLERS = Registry("scheme")
+FAULTS = Registry("fault type")
+NUSSBAUM = Registry("Nussbaum function")
+LEADERS = Registry("leader type")
+GRAPH_BUILDERS = Registry("graph builder")
