@@ -1,8 +1,10 @@
 """Benchmark: Case 1 over 30 s at rtol 1e-6, mascot against plain NumPy + scipy, same process.
 
-Run by hand: ``python bench/case1.py [--repeat N] [--cold] [--cyrk]``; ``--cold`` empties the
-compile caches first, ``--cyrk`` also times CyRK's numba ``nbsolve_ivp`` on the same compiled
-right-hand side (needs ``pip install cyrk``). The baseline is
+Run by hand: ``python bench/case1.py [--repeat N] [--cold] [--cyrk] [--against SRC]``; ``--cold``
+empties the compile caches first, ``--cyrk`` also times CyRK's numba ``nbsolve_ivp`` on the same
+compiled right-hand side (needs ``pip install cyrk``), ``--against SRC`` also times the mascot
+found in the folder SRC (e.g. a ``git worktree`` of an earlier commit's ``src``), alternating
+rounds with this one in fresh processes. The baseline is
 ``mascot.testing.reference`` (the same equations, agent by agent, integrated by
 ``scipy.integrate.solve_ivp`` with RK45). Prints a table, the compile time and, as its last line,
 ``speedup: <baseline time / mascot warm time>``.
@@ -25,7 +27,12 @@ def main() -> None:
     parser.add_argument("--t1", type=float, default=30.0)
     parser.add_argument("--cold", action="store_true", help="start from empty numba and mascot caches")
     parser.add_argument("--cyrk", action="store_true", help="also time CyRK's numba solver on the same RHS")
+    parser.add_argument("--against", help="also time the mascot in this source folder (alternating rounds)")
+    parser.add_argument("--rounds", type=int, default=3, help="alternating rounds with --against")
     args = parser.parse_args()
+    if args.against:
+        _against(args)
+        return
     if args.cold:
         # Must be set before numba is imported.
         folder = tempfile.mkdtemp(prefix="mascot-bench-")
@@ -87,11 +94,16 @@ def _cyrk(problem, controller, t1, result):
     import numba
     from CyRK import nbsolve_ivp
 
-    from mascot.simulation._engine import initial_state, pack
+    from mascot.simulation._engine import initial_state, pack, schedule
     from mascot.simulation._plant import plant_kernels
 
-    schedule = problem.actuator.schedule()
-    rhs = plant_kernels(problem.agents, type(controller).kernel, schedule, len(controller.pack(problem))).rhs
+    rhs = plant_kernels(
+        problem.agents,
+        type(controller).kernel,
+        schedule(problem),
+        len(controller.pack(problem)),
+        controller.nussbaum_functions(),
+    ).rhs
     p = pack(problem, controller)
     y0 = initial_state(problem, controller)
 
@@ -116,6 +128,54 @@ def _cyrk(problem, controller, t1, result):
     # CyRK returns every step; compare positions on mascot's grid.
     x = np.stack([np.interp(result.t, t, y[i]) for i in range(problem.n)], axis=1)
     return cold, warm, t.size - 1, float(np.abs(x - result.x).max())
+
+
+_TIMER = """
+import json, sys, time
+import mascot
+problem, controller = mascot.case1(), mascot.paper_controller("exact")
+solver = mascot.SolverOptions(method="RK45", rtol=1e-6, atol=1e-9)
+mascot.simulate(problem, controller, t1={t1}, solver=solver)
+best, loop = 1e300, 1e300
+for _ in range({repeat}):
+    start = time.perf_counter()
+    r = mascot.simulate(problem, controller, t1={t1}, solver=solver)
+    best = min(best, time.perf_counter() - start)
+    loop = min(loop, r.stats["solve_time_s"])
+print(json.dumps({{"best": best, "loop": loop, "steps": r.stats["steps"], "nfev": r.stats["nfev"],
+                  "x_end": r.x[-1].tolist(), "file": mascot.__file__}}))
+"""
+
+
+def _against(args) -> None:
+    """This mascot and the one in ``args.against``, in alternating fresh processes."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    here = str(Path(__file__).resolve().parents[1] / "src")
+    code = _TIMER.format(t1=args.t1, repeat=args.repeat)
+    times = {"this": [], "other": []}
+    for _ in range(args.rounds):
+        for label, src in (("other", args.against), ("this", here)):
+            env = {**os.environ, "PYTHONPATH": src}
+            out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+            times[label].append(json.loads(out.stdout.strip().splitlines()[-1]))
+    print(f"Case 1, {args.t1:g} s, RK45 rtol 1e-6; best warm run of {args.repeat} per process, {args.rounds} rounds")
+    print()
+    print("| mascot | source | best warm (s) | best solver loop (s) | steps | RHS evaluations |")
+    print("|---|---|---|---|---|---|")
+    for label in ("other", "this"):
+        rows = times[label]
+        best = min(r["best"] for r in rows)
+        loop = min(r["loop"] for r in rows)
+        print(f"| {label} | {rows[0]['file']} | {best:.4f} | {loop:.4f} | {rows[0]['steps']} | {rows[0]['nfev']} |")
+    ratio = min(r["best"] for r in times["this"]) / min(r["best"] for r in times["other"])
+    same = times["this"][0]["x_end"] == times["other"][0]["x_end"]
+    print()
+    print(f"final positions identical: {same}")
+    print(f"this / other (best warm): {ratio:.3f}")
 
 
 if __name__ == "__main__":

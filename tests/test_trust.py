@@ -11,7 +11,7 @@ from numba import njit
 
 import mascot
 from mascot.analysis import max_error_after, peak_abs, tracking_metrics
-from mascot.cases.paper import PAPER_CENTRES
+from mascot.control.scheme1 import PAPER_CENTRES
 
 
 @njit(cache=True)

@@ -27,6 +27,22 @@ from .simulation import SimulationError, SimulationResult, SolverOptions, simula
 
 __version__ = "0.1.0"
 
+# The application layer (mascot.app) imports matplotlib and xarray: loaded on first use.
+_APP = ("run_scenario", "compare", "reproduce", "with_overrides")
+
+
+def __getattr__(name: str):
+    if name in _APP:
+        from . import app
+
+        return getattr(app, name)
+    if name in ("load_scenario", "loads_scenario"):
+        from . import scenario
+
+        return getattr(scenario, name)
+    raise AttributeError(f"module 'mascot' has no attribute {name!r}")
+
+
 __all__ = [
     "Agents",
     "Controller",
@@ -49,8 +65,14 @@ __all__ = [
     "SolverOptions",
     "case1",
     "case2",
+    "compare",
+    "load_scenario",
+    "loads_scenario",
     "nussbaum",
     "paper_controller",
+    "reproduce",
+    "run_scenario",
     "simulate",
     "simulate_batch",
+    "with_overrides",
 ]

@@ -3,260 +3,53 @@
 from __future__ import annotations
 
 import argparse
-import copy
-import json
+import importlib
 import signal
 import sys
-from importlib import resources
 from pathlib import Path
 
-import tomli_w
-
 from . import __version__
-from .analysis import comparison_markdown, comparison_rows, describe_metric, theory_summary, tracking_metrics
-from .cases import CASES, SCHEME_LABELS, SCHEMES
-from .control.scheme1 import ALPHA_DOT_MODES, Scheme1
+from .app import (
+    COMPARISON_MAX_STEPS,
+    DEFAULT_SCHEMES,
+    REPRODUCE_ATOL,
+    REPRODUCE_RTOL,
+    OutputError,
+    compare,
+    is_paper_problem,
+    prepare_output,
+    reproduce,
+    run_direction_study,
+    run_scenario,
+    scenario_from_result,
+    summary_markdown,
+    with_overrides,
+    with_verification,
+)
+from .cases import CASES, SCHEMES
+from .control.scheme1 import ALPHA_DOT_MODES
 from .control.scheme2 import RECONSTRUCTION_NOTE
-from .plotting import comparison_figures, paper_figures
-from .scenario import BUILTIN, Scenario, ScenarioError, builtin_scenario, load_scenario, loads_scenario
-from .simulation import SolverOptions, simulate
+from .scenario import BUILTIN, ScenarioError, builtin_scenario, load_scenario, template_text
+from .simulation import SolverOptions
 from .studies.spec import BUILTIN_SWEEPS
 
-FIRST_FIGURE = {"case1": 3, "case2": 10}
-LABELS = {
-    "case1": "Case 1",
-    "case2": "Case 2, ship steering",
-    "case1-mixed": "Case 1 with a_12 < 0, a_31 < 0",
-    "case2-mixed": "Case 2 with a_12 < 0, a_31 < 0",
-}
-# Case 2's output is the ship's heading and its derivative the yaw rate.
-UNITS = {"case1": None, "case2": {"x": "rad", "dx": "rad", "v": "rad/s", "alpha": "rad/s"}}
-DEFAULT_SCHEMES = ("scheme1", "scheme2", "fixed+", "fixed-")
-# ``mascot reproduce`` runs the two cases at these tolerances: at rtol 1e-6 Case 2's control energy
-# changes by 3.5 % when the tolerances are divided by 100; here every printed metric holds.
-REPRODUCE_RTOL = 1e-8
-REPRODUCE_ATOL = 1e-11
-# Each compared run stops after this many steps, so a scheme that stiffens ends with a status.
-COMPARISON_MAX_STEPS = 300_000
-
-
-def with_overrides(scenario: Scenario, *, allow_python: bool = False, **changes) -> Scenario:
-    """The scenario with some settings replaced (``section__key=value``; None leaves it)."""
-    if all(value is None for value in changes.values()):
-        return scenario
-    settings = copy.deepcopy(scenario.settings)
-    for key, value in changes.items():
-        if value is not None:
-            section, name = key.split("__")
-            settings[section][name] = value
-    return loads_scenario(
-        tomli_w.dumps(settings), source=f"{scenario.name} (with command-line options)", allow_python=allow_python
-    )
-
-
-def run_scenario(
-    scenario: Scenario,
-    out: Path,
-    *,
-    formats: tuple[str, ...] = ("png",),
-    progress: bool = True,
-    verify: bool = False,
-) -> dict:
-    """Simulate a scenario and write figures, metrics.json, results.nc and summary.md.
-
-    The results record the resolved scenario (``scenario_toml``) and the mascot version, so
-    ``mascot run --from-result out/results.nc`` repeats the run. With ``verify`` the run is
-    repeated at rtol and atol / 100, and the tables show the digits that this confirms.
-    """
-    problem, controller = scenario.problem, scenario.controller
-    text = scenario.to_toml()
-    metadata = {"scenario_toml": text, "scenario_sha256": _sha256(text), "mascot_version": __version__}
-    result = simulate(
-        problem,
-        controller,
-        t0=scenario.t0,
-        t1=scenario.t1,
-        saveat=scenario.saveat,
-        solver=scenario.solver,
-        progress=progress,
-        metadata=metadata,
-        verify=verify,
-    )
-    out.mkdir(parents=True, exist_ok=True)
-    name = scenario.name
-    # The paper's figure numbers, titles and units only for the paper's own problem, not for
-    # any scenario that happens to be called case1 or case2.
-    paper = name if is_paper_problem(scenario) else None
-    figures = paper_figures(
-        result,
-        out,
-        first_number=FIRST_FIGURE.get(paper, 1),
-        label=LABELS.get(paper, name),
-        formats=formats,
-        units=UNITS.get(paper),
-    )
-    report = {
-        "case": name,
-        "paper_case": paper is not None,
-        "controller": controller.describe(),
-        "alpha_dot": scenario.settings["controller"].get("alpha_dot"),
-        "status": result.status,
-        "message": result.message,
-        "metrics": tracking_metrics(result),
-        "theory": theory_summary(problem.graph, controller) if isinstance(controller, Scheme1) else None,
-        "solver_stats": result.stats,
-        "solver": {"method": scenario.solver.method, "rtol": scenario.solver.rtol, "atol": scenario.solver.atol},
-        "verification": None if result.verification is None else result.verification.to_dict(),
-        "figures": [p.name for p in figures],
-    }
-    (out / "metrics.json").write_text(json.dumps(report, indent=2) + "\n")
-    result.to_netcdf(out / "results.nc")
-    (out / "summary.md").write_text(summary_markdown(report))
-    return report
-
-
-def _sha256(text: str) -> str:
-    import hashlib
-
-    return hashlib.sha256(text.encode()).hexdigest()
-
-
-def is_paper_problem(scenario: Scenario) -> bool:
-    """The scenario's agents, graph, leader and fault are those of the shipped case of its name."""
-    if scenario.name not in BUILTIN:
-        return False
-    shipped = builtin_scenario(scenario.name).settings
-    return all(scenario.settings.get(k) == shipped.get(k) for k in ("agents", "graph", "leader", "fault"))
-
-
-def scenario_from_result(path: Path, *, allow_python: bool = False) -> Scenario:
-    """The scenario recorded in a results.nc written by ``mascot run`` or ``reproduce``."""
-    import xarray as xr
-
-    try:
-        with xr.open_dataset(path) as ds:
-            attrs = dict(ds.attrs)
-    except (OSError, ValueError) as exc:
-        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise ScenarioError(f"{path}: cannot read as NetCDF: {reason}") from None
-    if "scenario_toml" not in attrs:
-        raise ScenarioError(f"{path}: records no scenario (it was not written by mascot run or reproduce)")
-    text = attrs["scenario_toml"]
-    if not isinstance(text, str):
-        raise ScenarioError(f"{path}: the recorded scenario is not text (got {type(text).__name__})")
-    if "scenario_sha256" in attrs and attrs["scenario_sha256"] != _sha256(text):
-        raise ScenarioError(
-            f"{path}: the recorded scenario was changed after the run (its checksum does not match), so this "
-            "would not repeat it; save the scenario to a file and use mascot run FILE"
-        )
-    if attrs.get("mascot_version") != __version__:
-        print(f"note: {path} was written by mascot {attrs.get('mascot_version')}, this is {__version__}")
-    return loads_scenario(text, source=f"{path} (recorded scenario)", allow_python=allow_python)
-
-
-def run_comparison(
-    case: str,
-    schemes: tuple[str, ...],
-    out: Path,
-    *,
-    t1: float = 30.0,
-    solver: SolverOptions | None = None,
-    formats: tuple[str, ...] = ("png",),
-    progress: bool = True,
-    verify: bool = False,
-) -> dict:
-    """Run every scheme on one case; write the comparison figures, comparison.json/.md, results."""
-    problem = CASES[case]()
-    results = {}
-    for name in schemes:
-        results[name] = simulate(problem, SCHEMES[name](), t1=t1, solver=solver, progress=progress, verify=verify)
-    out.mkdir(parents=True, exist_ok=True)
-    note = RECONSTRUCTION_NOTE if "scheme2" in schemes else ""
-    figures = comparison_figures(
-        results, out, labels=SCHEME_LABELS, case_label=LABELS.get(case, case), formats=formats, note=note
-    )
-    rows = comparison_rows(results)
-    report = {
-        "case": case,
-        "schemes": list(schemes),
-        "runs": {
-            name: {
-                "status": r.status,
-                "message": r.message,
-                "t_final": r.stats["t_final"],
-                "stats": r.stats,
-                "verification": None if r.verification is None else r.verification.to_dict(),
-            }
-            for name, r in results.items()
-        },
-        "rows": rows,
-        "note": note,
-        "figures": [p.name for p in figures],
-    }
-    (out / "comparison.json").write_text(json.dumps(report, indent=2) + "\n")
-    text = comparison_markdown(rows, title=f"Comparison on {LABELS.get(case, case)}")
-    runs = "\n".join(
-        f"- {SCHEME_LABELS.get(n, n)}: **{r.status}** ({r.message})"
-        + ("" if r.verification is None or not r.converged else f"; {r.verification.summary()}")
-        for n, r in results.items()
-    )
-    text += "\n" + runs + "\n" + (f"\n{note}\n" if note else "")
-    (out / "comparison.md").write_text(text)
-    for name, result in results.items():
-        result.to_netcdf(out / f"results_{name}.nc")
-    return report
-
-
-def summary_markdown(report: dict) -> str:
-    """A markdown table of the per-agent metrics of one run."""
-    m = report["metrics"]
-    keys = list(m["overall"])
-    mode = f", alpha-dot {report['alpha_dot']}" if report.get("alpha_dot") else ""
-    solver = report.get("solver")
-    tolerances = f" (rtol {solver['rtol']:g}, atol {solver['atol']:g})" if solver else ""
-    check = report.get("verification")
-    lines = [
-        f"# {LABELS.get(report['case'], report['case']) if report.get('paper_case', True) else report['case']}{mode}",
-        "",
-        f"Status: **{report['status']}** ({report['message']}); "
-        f"{report['solver_stats']['steps']} steps{tolerances}, solve {report['solver_stats']['solve_time_s']:.3f} s.",
-        "",
-    ]
-    if check:
-        verdict = "confirmed" if check["converged"] else "**NOT confirmed** (unconverged)"
-        lines += [
-            f"Verified by a run at rtol {check['rtol']:g}, atol {check['atol']:g} "
-            f"(status {check['reference_status']}): {verdict}. Each value is printed to the significant digits "
-            "that run confirms (a relative change below 5e-4 confirms 3 digits); `~` marks a value that it "
-            "does not confirm to one digit.",
-            "",
-        ]
-    lines += [
-        "| agent | " + " | ".join(keys) + " |",
-        "|---" * (len(keys) + 1) + "|",
-    ]
-
-    def cell(value: float, name: str, agent: int | None) -> str:
-        if not check or name not in check["digits"]:
-            return f"{value:.4g}"
-        digits = check["digits"][name] if agent is None else check["agent_digits"].get(name, [4] * (agent + 1))[agent]
-        if digits < 1:
-            return f"~{value:.1g}"
-        return f"{value:.{min(digits, 6)}g}"
-
-    for i, row in enumerate(m["agents"]):
-        lines.append(f"| {i + 1} | " + " | ".join(cell(row[k], k, i) for k in keys) + " |")
-    lines.append("| worst | " + " | ".join(cell(m["overall"][k], k, None) for k in keys) + " |")
-    lines += ["", "Metrics: " + "; ".join(f"`{k}`: {describe_metric(k)}" for k in keys) + "."]
-    th = report.get("theory")
-    if th:
-        lines += [
-            "",
-            f"lambda_min(H) = {th['lambda_min_H']:.4g}, lambda_max(H^-1) = {th['lambda_max_H_inv']:.4g}, "
-            f"sigma (eq. 48) = {th['sigma']:.4g}.",
-        ]
-    lines.append("")
-    return "\n".join(lines)
+# Re-exported: the functions behind the commands live in ``mascot.app``.
+__all__ = [
+    "main",
+    "build_parser",
+    "run_scenario",
+    "compare",
+    "reproduce",
+    "with_overrides",
+    "scenario_from_result",
+    "summary_markdown",
+    "prepare_output",
+    "is_paper_problem",
+    "run_direction_study",
+    "REPRODUCE_RTOL",
+    "REPRODUCE_ATOL",
+    "OutputError",
+]
 
 
 def _formats(text: str) -> tuple[str, ...]:
@@ -305,6 +98,14 @@ def build_parser() -> argparse.ArgumentParser:
         description="Simulate adaptive fuzzy Nussbaum consensus tracking of leader-follower multi-agent systems.",
     )
     parser.add_argument("--version", action="version", version=f"mascot {__version__}")
+    parser.add_argument(
+        "--plugin",
+        action="append",
+        default=[],
+        metavar="MODULE",
+        help="import MODULE first (repeatable): the schemes, faults and Nussbaum functions it defines become "
+        "usable by their keys in scenario files, --schemes and sweeps",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
 
     common = argparse.ArgumentParser(add_help=False)
@@ -438,37 +239,23 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-# What ``run``, ``compare`` and ``reproduce`` write into a folder: removed before a new run writes
-# there, so that no figure of an earlier run is left beside the new ones.
-OUTPUT_PATTERNS = ("fig*.png", "fig*.pdf", "fig*.svg", "comparison*.png", "comparison*.pdf", "comparison*.svg",
-                   "metrics.json", "results*.nc", "summary.md", "comparison.json", "comparison.md")  # fmt: skip
-
-
-class OutputError(ScenarioError):
-    """An output folder that cannot be used."""
-
-
-def prepare_output(out: Path, subfolders: tuple[str, ...] = ("",)) -> None:
-    """Create ``out`` (and ``subfolders``) before anything is computed; remove an earlier run's outputs.
-
-    Raises ``OutputError`` when ``out`` or a folder above it is a file, or it cannot be created.
-    """
-    for sub in subfolders:
-        folder = out / sub if sub else out
-        for parent in (folder, *folder.parents):
-            if parent.exists() and not parent.is_dir():
-                raise OutputError(f"--out: {parent} is a file, not a folder")
+def load_plugins(argv: list[str] | None) -> None:
+    """Import the ``--plugin`` modules before the arguments are checked (they add scheme names)."""
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--plugin", action="append", default=[])
+    known, _ = pre.parse_known_args(argv)
+    for module in known.plugin:
         try:
-            folder.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise OutputError(f"--out: cannot create {folder}: {exc.strerror or exc}") from None
-        for pattern in OUTPUT_PATTERNS:
-            for stale in folder.glob(pattern):
-                if stale.is_file():
-                    stale.unlink()
+            importlib.import_module(module)
+        except Exception as exc:  # an import runs the user's code: any error is theirs to see in one line
+            reason = (str(exc).splitlines() or [""])[0]
+            raise SystemExit(
+                f"mascot: error: --plugin: cannot import {module!r}: {type(exc).__name__}: {reason}"
+            ) from None
 
 
 def main(argv: list[str] | None = None) -> int:
+    load_plugins(argv)
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command == "init":
@@ -486,24 +273,6 @@ def main(argv: list[str] | None = None) -> int:
         # The API's own checks ("saveat: ... the limit is ..."): one line, the field first.
         print(f"mascot: error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)
         return 2
-
-
-def run_direction_study(out: Path, *, formats: tuple[str, ...] = ("png",), progress: bool = True, workers=None):
-    """The built-in direction study (every sign pattern of Case 1) into ``out``; returns its outcome."""
-    from .studies import builtin_sweep, run_sweep, write_report
-
-    outcome = run_sweep(builtin_sweep("directions-case1"), out, workers=workers, progress=progress)
-    if outcome.complete:
-        write_report(out, out / "report", formats=formats)
-    return outcome
-
-
-def with_verification(spec, verify):
-    """The sweep with its ``verify`` setting replaced ("all", "none" or a sample size)."""
-    import dataclasses
-
-    settings = {**spec.settings, "verify": False if verify == "none" else verify}
-    return dataclasses.replace(spec, settings=settings)
 
 
 def run_study(args) -> int:
@@ -562,7 +331,7 @@ def write_template(name: str, *, force: bool = False) -> int:
         where = "is a folder" if path.is_dir() else f"lies in {path.parent}, which is not an existing folder"
         print(f"mascot: error: {path} {where}", file=sys.stderr)
         return 2
-    path.write_text(resources.files("mascot.scenarios").joinpath("template.toml").read_text())
+    path.write_text(template_text())
     print(f"wrote {path}; run it with: mascot run {path} --out out/{path.stem}")
     return 0
 
@@ -587,7 +356,7 @@ def _dispatch(args, parser) -> int:
             parser.error("--max-steps: expected a positive integer")
         prepare_output(args.out)
         capped = _capped_solver(args, args.max_steps)
-        report = run_comparison(
+        compare(
             args.case,
             args.schemes,
             args.out,
@@ -615,44 +384,23 @@ def _dispatch(args, parser) -> int:
         print(summary_markdown(report))
         print(f"wrote {args.out}")
         return 0 if report["status"] == "success" else 2
-    prepare_output(args.out, ("", "case1", "case2", "comparison"))
-    # The cases at tolerances where their printed numbers hold (verified at / 100 by default).
-    case_overrides = {
-        **overrides,
-        "solver__rtol": args.rtol or REPRODUCE_RTOL,
-        "solver__atol": args.atol or REPRODUCE_ATOL,
-    }
-    reports = [
-        run_scenario(
-            with_overrides(builtin_scenario(case), **case_overrides),
-            args.out / case,
-            formats=args.formats,
-            progress=progress,
-            verify=not args.no_verify,
-        )
-        for case in ("case1", "case2")
-    ]
-    capped = _capped_solver(args, COMPARISON_MAX_STEPS)
-    run_comparison(
-        "case2",
-        DEFAULT_SCHEMES,
-        args.out / "comparison",
-        solver=capped,
+    done = reproduce(
+        args.out,
+        rtol=args.rtol,
+        atol=args.atol,
+        method=args.method,
+        alpha_dot=args.alpha_dot,
         formats=args.formats,
         progress=progress,
+        verify=not args.no_verify,
+        directions=not args.skip_directions,
     )
-    text = "\n".join(summary_markdown(r) for r in reports)
-    text += "\n" + (args.out / "comparison" / "comparison.md").read_text()
-    if not args.skip_directions:
-        outcome = run_direction_study(args.out / "directions", formats=args.formats, progress=progress)
-        if outcome.interrupted:
-            print(f"interrupted by {outcome.interrupted}; run the same command to resume", file=sys.stderr)
-            return 128 + int(getattr(signal, outcome.interrupted))
-        text += "\n" + (args.out / "directions" / "report" / "study.md").read_text()
-    (args.out / "summary.md").write_text(text)
-    print(text)
+    if done.directions is not None and done.directions.interrupted:
+        print(f"interrupted by {done.directions.interrupted}; run the same command to resume", file=sys.stderr)
+        return 128 + int(getattr(signal, done.directions.interrupted))
+    print(done.summary)
     print(f"wrote {args.out}")
-    return 0 if all(r["status"] == "success" for r in reports) else 2
+    return 0 if done.success else 2
 
 
 if __name__ == "__main__":

@@ -81,3 +81,18 @@ FAULTS = Registry("fault type")
 NUSSBAUM = Registry("Nussbaum function")
 LEADERS = Registry("leader type")
 GRAPH_BUILDERS = Registry("graph builder")
+
+
+def plugin_modules(problem, controller) -> tuple[str, ...]:
+    """Modules outside mascot that define the components of a run (a worker process imports them
+    so that its registries know the same keys)."""
+    from dataclasses import fields, is_dataclass
+
+    classes = {type(controller)}
+    if is_dataclass(controller):
+        classes |= {type(getattr(controller, f.name)) for f in fields(controller)}
+    for actuator in problem.actuators:
+        classes.add(type(actuator))
+        classes |= {type(stage) for stage in getattr(actuator, "stages", ())}
+    modules = {cls.__module__ for cls in classes}
+    return tuple(sorted(m for m in modules if m != "builtins" and m.split(".")[0] not in ("mascot", "numpy")))

@@ -22,8 +22,7 @@ from ._validation import MAX_OUTPUT_TIMES
 from .control.base import Controller
 from .problem import Agents, ExpressionError, Graph, Leader, NoFault, Problem, compile_expression
 from .problem.faults import Chain
-from .reader import Reader, allowed_keys, parse_toml, read_fields, read_text, shipped_text
-from .reader import kind_of as _kind
+from .reader import Reader, allowed_keys, kind_of, parse_toml, read_fields, read_text, shipped_text
 from .registry import CONTROLLERS, FAULTS
 from .simulation import SolverOptions
 
@@ -39,7 +38,9 @@ __all__ = [
     "shipped_text",
 ]
 
-BUILTIN = ("case1", "case2")
+BUILTIN = ("case1", "case2", "case1-per-agent-faults")
+# The built-in scenarios that are the paper's own cases (its figure numbers and titles apply).
+PAPER_CASES = ("case1", "case2")
 MAX_TEXT = 1_000_000
 
 
@@ -130,7 +131,7 @@ def _agents(r: _Reader, raw, allow_python: bool) -> tuple[dict, Agents]:
         if not isinstance(value, str | list) or (
             isinstance(value, list) and not all(isinstance(v, str) for v in value)
         ):
-            r.fail(path, f"expected an expression string (or one per agent), got {_kind(value)}")
+            r.fail(path, f"expected an expression string (or one per agent), got {kind_of(value)}")
         try:
             funcs[name] = compile_expression(value, variables, out["parameters"], n=n)
         except ExpressionError as exc:
@@ -191,7 +192,7 @@ def _graph(r: _Reader, raw, n: int) -> tuple[dict, Graph]:
             if not isinstance(raw["edges"], list):
                 r.fail(
                     "graph.edges",
-                    f"expected a list of [source, target] or [source, target, weight], got {_kind(raw['edges'])}",
+                    f"expected a list of [source, target] or [source, target, weight], got {kind_of(raw['edges'])}",
                 )
             edges = []
             for k, e in enumerate(raw["edges"]):
@@ -229,7 +230,7 @@ def _graph(r: _Reader, raw, n: int) -> tuple[dict, Graph]:
 def _leader(r: _Reader, raw) -> tuple[dict, Leader]:
     kind = raw.get("type", "sinusoid") if isinstance(raw, dict) else None
     if kind is None:
-        r.fail("leader", f"expected a table, got {_kind(raw)}")
+        r.fail("leader", f"expected a table, got {kind_of(raw)}")
     kind = r.choice(kind, "leader.type", tuple(LEADERS))
     raw = r.table(raw, "leader", ("type", *LEADERS[kind]))
     if kind == "sinusoid":
@@ -270,7 +271,7 @@ def _leader(r: _Reader, raw) -> tuple[dict, Leader]:
 def _fault_table(r: _Reader, raw, path: str, n: int, listed: bool) -> tuple[dict, object, list[int] | None]:
     """One fault: (settings, actuator, agents it applies to or None for all)."""
     if not isinstance(raw, dict):
-        r.fail(path, f"expected a table, got {_kind(raw)}")
+        r.fail(path, f"expected a table, got {kind_of(raw)}")
     kind = r.choice(raw.get("type", "none"), f"{path}.type", tuple(k for k in FAULTS if k != "chain"))
     cls = FAULTS.get(kind)
     names = cls.parameter_names()
@@ -320,7 +321,7 @@ def _fault(r: _Reader, raw, n: int) -> tuple[dict | list, object]:
         out, actuator, _ = _fault_table(r, raw, "fault", n, listed=False)
         return out, actuator
     if not isinstance(raw, list) or not raw:
-        r.fail("fault", f"expected a table or a non-empty array of tables, got {_kind(raw)}")
+        r.fail("fault", f"expected a table or a non-empty array of tables, got {kind_of(raw)}")
     stages: list[list] = [[] for _ in range(n)]
     settings = []
     for k, table in enumerate(raw):
@@ -343,13 +344,13 @@ def _fault(r: _Reader, raw, n: int) -> tuple[dict | list, object]:
 
 def _controller(r: _Reader, raw, n: int) -> tuple[dict, Controller]:
     if not isinstance(raw, dict):
-        r.fail("controller", f"expected a table, got {_kind(raw)}")
+        r.fail("controller", f"expected a table, got {kind_of(raw)}")
     scheme = r.choice(raw.get("scheme", "scheme1"), "controller.scheme", CONTROLLERS.keys())
     cls = CONTROLLERS.get(scheme)
     raw = r.table(raw, "controller", ("scheme", "name", *allowed_keys(cls)))
     name = raw.get("name", scheme)
     if not isinstance(name, str):
-        r.fail("controller.name", f"expected a string, got {_kind(name)}")
+        r.fail("controller.name", f"expected a string, got {kind_of(name)}")
     out, kwargs = read_fields(r, cls, raw, "controller", n)
     try:
         return {"scheme": scheme, "name": name, **out}, cls(name=name, **kwargs)
@@ -397,7 +398,8 @@ TOP_KEYS = ("name", "agents", "graph", "leader", "fault", "controller", "solver"
 
 
 def loads_scenario(text: str, *, source: str = "<string>", allow_python: bool = False) -> Scenario:
-    """Read a scenario from TOML text; ``source`` names it in error messages."""
+    """Read a scenario from TOML ``text``; ``source`` names it in error messages and
+    ``allow_python`` allows Python hooks (``f = {python = "module:function"}``)."""
     r = _Reader(source)
     if len(text) > MAX_TEXT:
         r.fail("file", f"larger than {MAX_TEXT} characters")
@@ -405,7 +407,7 @@ def loads_scenario(text: str, *, source: str = "<string>", allow_python: bool = 
     raw = r.table(raw, "", TOP_KEYS, required=("agents", "graph", "leader", "controller"))
     name = raw.get("name", Path(source).stem if source != "<string>" else "scenario")
     if not isinstance(name, str) or not name:
-        r.fail("name", f"expected a non-empty string, got {_kind(name)}")
+        r.fail("name", f"expected a non-empty string, got {kind_of(name)}")
     agents_out, agents = _agents(r, raw["agents"], allow_python)
     n = agents.n
     graph_out, graph = _graph(r, raw["graph"], n)
@@ -451,10 +453,63 @@ def _check_controller_fits(r: _Reader, controller, problem: Problem) -> None:
 
 
 def load_scenario(path: str | Path, *, allow_python: bool = False) -> Scenario:
-    """Read a scenario file (see the module docstring); errors name the file and the key."""
+    """Read the scenario file at ``path`` (see the module docstring); errors name the file and the
+    key; ``allow_python`` allows Python hooks."""
     return loads_scenario(read_text(path, ScenarioError), source=str(path), allow_python=allow_python)
 
 
 def builtin_scenario(name: str) -> Scenario:
-    """The shipped scenario files ``case1`` and ``case2`` (the paper's cases)."""
+    """A shipped scenario: ``case1``, ``case2`` (the paper's cases) or ``case1-per-agent-faults``."""
     return loads_scenario(shipped_text(name, BUILTIN, "scenario"), source=f"{name}.toml")
+
+
+def template_text() -> str:
+    """``mascot init``'s example: the shipped template with the fault types and the controller
+    section written from the registries and Scheme 1's own field metadata (defaults and docs)."""
+    import tomli_w
+
+    from .params import default_of, params_of
+    from .registry import NUSSBAUM
+
+    text = shipped_text("template", ("template",), "template")
+    kinds = [k for k in FAULTS if k != "chain"]
+    lines = ["# type = one of:"]
+    for key in kinds:
+        cls = FAULTS.get(key)
+        names = ", ".join(cls.parameter_names())
+        doc = (cls.__doc__ or "").strip().splitlines()[0].replace("``", "")
+        lines.append(f"#   {key!r}{f' ({names})' if names else ''}: {doc}")
+    lines += [
+        "# Each parameter is a number or an expression of t (a time-varying fault, e.g.",
+        '# omega = "1.5 + 0.2*sin(t)"); before `onset` (s) the actuator passes u unchanged.',
+    ]
+    others = [k for k in CONTROLLERS if k != "scheme1"]
+    section = ["[controller]", _commented('scheme = "scheme1"', f"or {', '.join(others)}: each reads its own keys")]
+    for key in others:
+        cls = CONTROLLERS.get(key)
+        section.append(f"# {key}: {', '.join(allowed_keys(cls))}")
+    tables = []
+    for f, meta in params_of(CONTROLLERS.get("scheme1")):
+        key = meta.key or f.name
+        value = default_of(f)
+        if meta.kind == "fuzzy":
+            tables += [f"[controller.{key}]", f"# {meta.doc}"]
+            centres = ", ".join(repr(float(c)) for c in value.centres)
+            tables += [f"centres = [{centres}]", f"widths = {float(value.widths[0])!r}"]
+            continue
+        if meta.kind == "nussbaum":
+            names = ", ".join(repr(k) for k in NUSSBAUM if k != "fixed")
+            section.append(
+                _commented(f'{key} = "{value.key}"', f'{meta.doc}: {names}, or {{ type = "fixed", direction = 1 }}')
+            )
+            continue
+        value = np.asarray(value).tolist() if not isinstance(value, str) else value
+        note = meta.doc + ("; a number or one per agent" if meta.kind == "per_agent" else "")
+        note += "; > 0" if meta.positive else ""
+        note += f"; {', '.join(meta.options)}" if meta.options else ""
+        section.append(_commented(tomli_w.dumps({key: value}).strip(), note))
+    return text.replace("{fault_doc}", "\n".join(lines)).replace("{controller}", "\n".join(section + [""] + tables))
+
+
+def _commented(line: str, comment: str) -> str:
+    return f"{line:<25} # {comment}"

@@ -202,7 +202,13 @@ class FixedGain(Nussbaum, key="fixed"):
 
 
 def nussbaum(name: str = "kappa2cos") -> Nussbaum:
-    """A registered Nussbaum function by key (``kappa2cos``, ``kappa2sin``, ``expcos``, ``kappacossqrt``, ...)."""
+    """A registered Nussbaum function by key.
+
+    Parameters
+    ----------
+    name : str
+        ``kappa2cos``, ``kappa2sin``, ``expcos``, ``kappacossqrt`` or the key of one you defined.
+    """
     if name not in NUSSBAUM or name == "fixed":
         choices = [k for k in NUSSBAUM if k != "fixed"]
         raise ValueError(f"nussbaum: unknown function {name!r}; choose one of {', '.join(choices)}")

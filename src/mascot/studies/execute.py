@@ -17,6 +17,7 @@ compiled code whatever the worker, so the table does not depend on how it was ex
 
 from __future__ import annotations
 
+import importlib
 import json
 import multiprocessing
 import os
@@ -27,6 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .. import __version__
+from ..registry import plugin_modules
 from ..simulation.simulate import tightened
 from .spec import Sweep, SweepError
 
@@ -116,6 +118,8 @@ def run_chunk(task: dict) -> tuple[int, list[dict]]:
     from ..simulation.batch import simulate_batch
 
     numba.set_num_threads(1)
+    for module in task.get("plugins", ()):
+        importlib.import_module(module)  # registers the components the base scenario names
     key = (task["base_toml"], task["allow_python"])
     if key not in _BASES:
         _BASES[key] = loads_scenario(task["base_toml"], source="base.toml", allow_python=task["allow_python"])
@@ -438,6 +442,7 @@ def run_sweep(
                 "index": k,
                 "base_toml": base_toml,
                 "allow_python": sweep.allow_python,
+                "plugins": plugin_modules(sweep.scenario.problem, sweep.scenario.controller),
                 "t1": sweep.t1,
                 "saveat": sweep.settings.get("saveat", sweep.scenario.saveat),
                 "solver": sweep.solver,

@@ -45,9 +45,7 @@ import numpy as np
 import tomli_w
 
 from .. import __version__
-from ..reader import Reader as _Reader
-from ..reader import kind_of as _kind
-from ..reader import parse_toml, read_text, shipped_text
+from ..reader import Reader, kind_of, parse_toml, read_text, shipped_text
 from ..scenario import BUILTIN, Scenario, ScenarioError, builtin_scenario, check_output_times, load_scenario
 from ..simulation._engine import initial_state
 from ..simulation.batch import apply_variation, check_same_structure
@@ -87,7 +85,7 @@ class SweepError(ScenarioError):
     """A sweep file that cannot be used; the message is ``FILE: key.path: reason``."""
 
 
-class _SweepReader(_Reader):
+class _SweepReader(Reader):
     error = SweepError
 
 
@@ -194,7 +192,7 @@ def _numeric_fields(obj) -> tuple[str, ...]:
     return tuple(out)
 
 
-def _check_key(r: _Reader, key: str, path: str, scenario: Scenario) -> None:
+def _check_key(r: Reader, key: str, path: str, scenario: Scenario) -> None:
     section, _, field = key.partition(".")
     allowed = {
         "agents": AGENT_FIELDS,
@@ -208,7 +206,7 @@ def _check_key(r: _Reader, key: str, path: str, scenario: Scenario) -> None:
         r.fail(path, f"{section} has no numeric setting {field!r}; it has: {fields}")
 
 
-def _verify(r: _Reader, value) -> bool | str | int:
+def _verify(r: Reader, value) -> bool | str | int:
     """False, "all", or the size of a seeded sample of runs to verify."""
     if value is False or value == "none":
         return False
@@ -219,14 +217,14 @@ def _verify(r: _Reader, value) -> bool | str | int:
     r.fail("verify", f'expected false, "all" or a number of runs to sample, got {value!r}')
 
 
-def _value(r: _Reader, value, path: str, n: int):
+def _value(r: Reader, value, path: str, n: int):
     """A number, or a list of n numbers (one per agent)."""
     if isinstance(value, list):
         return r.number_list(value, path, length=n)
     return r.number(value, path)
 
 
-def _grid(r: _Reader, raw, scenario: Scenario) -> dict[str, list]:
+def _grid(r: Reader, raw, scenario: Scenario) -> dict[str, list]:
     raw = r.table(raw, "grid", tuple(raw) if isinstance(raw, dict) else ())
     n = scenario.problem.n
     grid = {}
@@ -234,14 +232,14 @@ def _grid(r: _Reader, raw, scenario: Scenario) -> dict[str, list]:
         path = f'grid."{key}"'
         _check_key(r, key, path, scenario)
         if not isinstance(values, list) or not values:
-            r.fail(path, f"expected a non-empty list of values, got {_kind(values)}")
+            r.fail(path, f"expected a non-empty list of values, got {kind_of(values)}")
         grid[key] = [_value(r, v, f"{path}[{i}]", n) for i, v in enumerate(values)]
     return grid
 
 
-def _distribution(r: _Reader, raw, path: str) -> dict:
+def _distribution(r: Reader, raw, path: str) -> dict:
     if not isinstance(raw, dict):
-        r.fail(path, f"expected a table such as {{ uniform = [0.0, 1.0] }}, got {_kind(raw)}")
+        r.fail(path, f"expected a table such as {{ uniform = [0.0, 1.0] }}, got {kind_of(raw)}")
     kinds = [k for k in raw if k in DISTRIBUTIONS]
     r.table(raw, path, (*DISTRIBUTIONS, "per_agent"))
     if len(kinds) != 1:
@@ -249,7 +247,7 @@ def _distribution(r: _Reader, raw, path: str) -> dict:
     kind = kinds[0]
     per_agent = raw.get("per_agent", False)
     if not isinstance(per_agent, bool):
-        r.fail(f"{path}.per_agent", f"expected true or false, got {_kind(per_agent)}")
+        r.fail(f"{path}.per_agent", f"expected true or false, got {kind_of(per_agent)}")
     if kind == "choice":
         values = r.number_list(raw[kind], f"{path}.choice")
         if not values:
@@ -265,7 +263,7 @@ def _distribution(r: _Reader, raw, path: str) -> dict:
     return {kind: [a, b], "per_agent": per_agent}
 
 
-def _random(r: _Reader, raw, scenario: Scenario) -> tuple[dict, dict]:
+def _random(r: Reader, raw, scenario: Scenario) -> tuple[dict, dict]:
     raw = r.table(raw, "random", ("draws", "seed", "vary"), required=("draws", "vary"))
     draws = r.integer(raw["draws"], "random.draws", minimum=1)
     seed = r.integer(raw.get("seed", 0), "random.seed", minimum=0)
@@ -327,9 +325,9 @@ def _columns_of(key: str, value) -> dict:
     return {f"{key}[{i}]": float(v) for i, v in enumerate(arr)}
 
 
-def _base(r: _Reader, raw, source: str, allow_python: bool) -> tuple[str, Scenario]:
+def _base(r: Reader, raw, source: str, allow_python: bool) -> tuple[str, Scenario]:
     if not isinstance(raw, str) or not raw:
-        r.fail("base", f"expected a built-in scenario ({', '.join(BUILTIN)}) or a scenario file, got {_kind(raw)}")
+        r.fail("base", f"expected a built-in scenario ({', '.join(BUILTIN)}) or a scenario file, got {kind_of(raw)}")
     if raw in BUILTIN:
         return raw, builtin_scenario(raw)
     path = Path(raw)
@@ -349,7 +347,7 @@ def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = Fal
     n = scenario.problem.n
     name = raw.get("name", Path(source).stem if not source.startswith("<") else "sweep")
     if not isinstance(name, str) or not name:
-        r.fail("name", f"expected a non-empty string, got {_kind(name)}")
+        r.fail("name", f"expected a non-empty string, got {kind_of(name)}")
     directions = r.choice(raw.get("directions", "none"), "directions", DIRECTIONS)
     settings = {
         "name": name,
@@ -442,7 +440,7 @@ def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = Fal
     return Sweep(name, scenario, variations, columns, settings, tuple(grid), tuple(dists), allow_python)
 
 
-def _check_runs(r: _Reader, scenario: Scenario, variations: list, columns: list) -> None:
+def _check_runs(r: Reader, scenario: Scenario, variations: list, columns: list) -> None:
     """Every run must build (a drawn omega < 0, a wrong shape...) before anything is computed."""
     checked = set()
     for variation, cols in zip(variations, columns, strict=True):
