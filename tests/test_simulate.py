@@ -85,6 +85,33 @@ def test_dop853_agrees_with_rk45():
     assert b.success and np.abs(a.x - b.x).max() < 1e-3
 
 
+def _oscillator(**solver):
+    """x' = v, v' = -x with u = 0 (a controller that does nothing): x = cos t, v = -sin t."""
+    from .test_trust import NoControl
+
+    agents = mascot.Agents(x0=[1.0], v0=0.0, a1=1.0, a2=1.0, g=_minus_x)
+    problem = mascot.Problem(agents, mascot.Graph.chain(1), mascot.Leader.constant(0.0), mascot.NoFault())
+    return mascot.simulate(problem, NoControl(), t1=20.0, saveat=0.01, solver=mascot.SolverOptions(**solver))
+
+
+def _minus_x(x, v):
+    return -x
+
+
+def test_dop853_writes_the_grid_with_its_own_7th_order_interpolant():
+    """Between steps of about a second, DOP853's dense output stays at the method's accuracy."""
+    r = _oscillator(method="DOP853", rtol=1e-10, atol=1e-12)
+    assert r.success and r.stats["steps"] < 200  # steps far longer than the 0.01 s grid
+    exact = np.cos(r.t)
+    error = np.abs(r.x[:, 0] - exact).max()
+    assert error < 1e-8
+    # A cubic Hermite interpolant between the same steps would be off by about h^4 / 384.
+    hermite = _oscillator(method="RK45", rtol=1e-10, atol=1e-12)
+    assert np.abs(hermite.x[:, 0] - exact).max() < 1e-7  # RK45 takes short steps: Hermite is enough there
+    # The three extra stages are counted: 12 per step plus 3 on steps that pass an output time.
+    assert r.stats["nfev"] > 12 * r.stats["steps"]
+
+
 def test_saveat_array_and_statistics():
     times = np.array([0.0, 0.5, 1.25, 2.0])
     r = mascot.simulate(mascot.case1(), mascot.paper_controller(), t1=2.0, saveat=times)

@@ -23,6 +23,7 @@ from .control.scheme2 import RECONSTRUCTION_NOTE
 from .plotting import comparison_figures, paper_figures
 from .scenario import PAPER_CASES, Scenario, ScenarioError, builtin_scenario, loads_scenario
 from .simulation import SolverOptions, simulate
+from .studies.execute import SweepOutcome
 
 __all__ = [
     "run_scenario",
@@ -147,7 +148,7 @@ def run_scenario(
     name = scenario.name
     # The paper's figure numbers, titles and units only for the paper's own problem, not for
     # any scenario that happens to be called case1 or case2.
-    paper = name if is_paper_problem(scenario) else None
+    paper = name if is_paper_problem(scenario) else ""
     figures = paper_figures(
         result,
         out,
@@ -158,7 +159,7 @@ def run_scenario(
     )
     report = {
         "case": name,
-        "paper_case": paper is not None,
+        "paper_case": bool(paper),
         "controller": controller.describe(),
         "alpha_dot": scenario.settings["controller"].get("alpha_dot"),
         "status": result.status,
@@ -415,7 +416,7 @@ class Reproduction:
 
     cases: dict
     comparison: dict
-    directions: object
+    directions: SweepOutcome | None
     summary: str
 
     @property
@@ -466,7 +467,7 @@ def reproduce(
     """
     out = Path(out)
     prepare_output(out, ("", "case1", "case2", "comparison"))
-    changes = {"controller.alpha_dot": alpha_dot, "solver.method": method}
+    changes: dict[str, object] = {"controller.alpha_dot": alpha_dot, "solver.method": method}
     changes.update({"solver.rtol": rtol or REPRODUCE_RTOL, "solver.atol": atol or REPRODUCE_ATOL})
     reports = {
         case: run_scenario(

@@ -69,7 +69,7 @@ class Signal(NamedTuple):
 
 def signal_rows(name: str, signals: tuple[Signal, ...]) -> type[IntEnum]:
     """An ``IntEnum`` of the rows of ``signals`` (numba reads its members as constants in kernels)."""
-    return IntEnum(name, [(s.name, k) for k, s in enumerate(signals)])
+    return IntEnum(name, [(s.name, k) for k, s in enumerate(signals)])  # type: ignore[return-value]
 
 
 class StateLayout:

@@ -12,6 +12,7 @@ import tomllib
 from dataclasses import MISSING
 from importlib import resources
 from pathlib import Path
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -45,7 +46,7 @@ class Reader:
         if error is not None:
             self.error = error
 
-    def fail(self, path: str, reason: str):
+    def fail(self, path: str, reason: str) -> NoReturn:
         raise self.error(f"{self.source}: {path}: {reason}")
 
     def table(self, raw, path: str, allowed: tuple[str, ...], required: tuple[str, ...] = ()) -> dict:
@@ -137,7 +138,8 @@ class Reader:
         else:
             widths = self.number(widths, f"{path}.widths", positive=True)
         try:
-            return {"centres": centres, "widths": widths}, GaussianFuzzyBasis(centres, widths)
+            basis = GaussianFuzzyBasis(centres, widths)  # type: ignore[arg-type]  # array_like in, float array stored
+            return {"centres": centres, "widths": widths}, basis
         except (ValueError, TypeError) as exc:
             self.fail(path, str(exc))
 
@@ -159,7 +161,8 @@ class Reader:
                 users = [k for k, c in NUSSBAUM.items() if is_dataclass(c) and key in {f.name for f in fields(c)}]
                 only = f"only used with type = {users[0]!r}" if users else f"unknown key for type = {kind!r}"
                 self.fail(f"{path}.{key}", only)
-        out, kwargs = {"type": kind}, {}
+        out: dict[str, Any] = {"type": kind}
+        kwargs: dict[str, Any] = {}
         for f in fields(cls) if is_dataclass(cls) else ():
             raw = value.get(f.name, f.default)
             if isinstance(f.default, int) and not isinstance(f.default, bool):
@@ -186,7 +189,8 @@ def read_fields(r: Reader, cls, raw: dict, path: str, n: int) -> tuple[dict, dic
 
     Unknown keys are for the caller to check; a missing key takes the field's default.
     """
-    out, kwargs = {}, {}
+    out: dict[str, Any] = {}
+    kwargs: dict[str, Any] = {}
     for f, meta in params_of(cls):
         key = meta.key or f.name
         where = join(path, key)

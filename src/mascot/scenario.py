@@ -14,6 +14,7 @@ import importlib
 import types
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -21,7 +22,7 @@ from . import control  # noqa: F401  (defines and registers the shipped schemes)
 from ._validation import MAX_OUTPUT_TIMES
 from .control.base import Controller
 from .problem import Agents, ExpressionError, Graph, Leader, NoFault, Problem, compile_expression
-from .problem.faults import Chain
+from .problem.faults import Actuator, Chain
 from .reader import Reader, allowed_keys, kind_of, parse_toml, read_fields, read_text, shipped_text
 from .registry import CONTROLLERS, FAULTS
 from .simulation import SolverOptions
@@ -112,7 +113,7 @@ def _agents(r: _Reader, raw, allow_python: bool) -> tuple[dict, Agents]:
         r.fail("agents.count", f"is {raw['count']} but agents.x0 has {n} entries")
     if n < 1:
         r.fail("agents.x0", "at least one agent is needed")
-    out = {"count": n}
+    out: dict[str, Any] = {"count": n}
     out["x0"] = r.per_agent(raw["x0"], "agents.x0", n)
     out["v0"] = r.per_agent(raw.get("v0", 0.0), "agents.v0", n)
     out["a1"] = r.nonzero(raw["a1"], "agents.a1", n)
@@ -142,7 +143,7 @@ def _agents(r: _Reader, raw, allow_python: bool) -> tuple[dict, Agents]:
     try:
         # A scalar x0 with agents.count means count agents that start alike.
         x0 = np.full(n, out["x0"]) if not isinstance(out["x0"], list) else out["x0"]
-        agents = Agents(x0, out["v0"], out["a1"], out["a2"], **funcs)
+        agents = Agents(x0, out["v0"], out["a1"], out["a2"], **funcs)  # type: ignore[arg-type]  # array_like in, float array stored
     except (ValueError, TypeError) as exc:
         r.fail("agents", str(exc))
     return out, agents
@@ -215,9 +216,9 @@ def _graph(r: _Reader, raw, n: int) -> tuple[dict, Graph]:
         if "extra_edges" in raw and builder != "random_digraph":
             r.fail("graph.extra_edges", "only used with builder = 'random_digraph'")
         if builder == "random_digraph":
-            extra = r.integer(raw.get("extra_edges", n), "graph.extra_edges", minimum=0)
-            out = {"builder": builder, "seed": seed, "extra_edges": extra}
-            return out, Graph.random_digraph(n, extra_edges=extra, seed=seed)
+            count = r.integer(raw.get("extra_edges", n), "graph.extra_edges", minimum=0)
+            out: dict[str, Any] = {"builder": builder, "seed": seed, "extra_edges": count}
+            return out, Graph.random_digraph(n, extra_edges=count, seed=seed)
         if builder == "random_tree":
             return {"builder": builder, "seed": seed}, Graph.random_tree(n, seed=seed)
         return {"builder": builder}, getattr(Graph, builder)(n)
@@ -234,7 +235,7 @@ def _leader(r: _Reader, raw) -> tuple[dict, Leader]:
     kind = r.choice(kind, "leader.type", tuple(LEADERS))
     raw = r.table(raw, "leader", ("type", *LEADERS[kind]))
     if kind == "sinusoid":
-        out = {
+        out: dict[str, Any] = {
             "type": kind,
             "offset": r.number(raw.get("offset", 0.0), "leader.offset"),
             "amplitude": r.number(raw.get("amplitude", 1.0), "leader.amplitude"),
@@ -268,7 +269,7 @@ def _leader(r: _Reader, raw) -> tuple[dict, Leader]:
     return out, Leader.sum_of_sinusoids(amps, freqs, phases, offset=out["offset"])
 
 
-def _fault_table(r: _Reader, raw, path: str, n: int, listed: bool) -> tuple[dict, object, list[int] | None]:
+def _fault_table(r: _Reader, raw, path: str, n: int, listed: bool) -> tuple[dict, Actuator, list[int] | None]:
     """One fault: (settings, actuator, agents it applies to or None for all)."""
     if not isinstance(raw, dict):
         r.fail(path, f"expected a table, got {kind_of(raw)}")
@@ -287,8 +288,8 @@ def _fault_table(r: _Reader, raw, path: str, n: int, listed: bool) -> tuple[dict
                 r.fail(f"{path}.agents[{k}]", f"follower {a} does not exist (there are {n}, numbered from 0)")
         if len(set(agents)) != len(agents):
             r.fail(f"{path}.agents", "lists a follower twice")
-    out = {"type": kind, "onset": r.number(raw.get("onset", 0.0), f"{path}.onset", nonnegative=True)}
-    values = {}
+    out: dict[str, Any] = {"type": kind, "onset": r.number(raw.get("onset", 0.0), f"{path}.onset", nonnegative=True)}
+    values: dict[str, Any] = {}
     for name in names:
         value = raw[name]
         where = f"{path}.{name}"
@@ -314,7 +315,7 @@ def _fault_table(r: _Reader, raw, path: str, n: int, listed: bool) -> tuple[dict
         r.fail(path, str(exc))
 
 
-def _fault(r: _Reader, raw, n: int) -> tuple[dict | list, object]:
+def _fault(r: _Reader, raw, n: int) -> tuple[dict | list, Actuator | list[Actuator]]:
     """``[fault]`` (every follower) or ``[[fault]]`` tables, each for ``agents`` (all if absent);
     tables that share a follower are applied in file order (a chain)."""
     if isinstance(raw, dict):
@@ -332,7 +333,7 @@ def _fault(r: _Reader, raw, n: int) -> tuple[dict | list, object]:
         for i in agents if agents is not None else range(n):
             stages[i].append(actuator)
     # Followers with the same stages share one actuator object (one compiled schedule block).
-    built: dict[tuple, object] = {}
+    built: dict[tuple, Actuator] = {}
     per_agent = []
     for chain in stages:
         key = tuple(id(a) for a in chain)
@@ -363,7 +364,7 @@ def _controller(r: _Reader, raw, n: int) -> tuple[dict, Controller]:
 
 def _solver(r: _Reader, raw) -> tuple[dict, SolverOptions]:
     raw = r.table(raw, "solver", ("method", "rtol", "atol", "max_steps", "max_abs_state", "parallel_agents"))
-    out = {
+    out: dict[str, Any] = {
         "method": r.choice(raw.get("method", "RK45"), "solver.method", ("RK45", "DOP853")),
         "rtol": r.number(raw.get("rtol", 1e-6), "solver.rtol", positive=True),
         "atol": r.number(raw.get("atol", 1e-9), "solver.atol", positive=True),
@@ -387,7 +388,7 @@ def _simulation(r: _Reader, raw) -> dict:
     return {"t0": t0, "t1": t1, "saveat": saveat}
 
 
-def check_output_times(r: _Reader, path: str, horizon: float, saveat: float) -> None:
+def check_output_times(r: Reader, path: str, horizon: float, saveat: float) -> None:
     points = horizon / saveat
     if not points <= MAX_OUTPUT_TIMES:
         r.fail(path, f"{saveat:g} s over {horizon:g} s would save {points:.3g} output times; the limit is "
@@ -425,7 +426,7 @@ def loads_scenario(text: str, *, source: str = "<string>", allow_python: bool = 
         problem.check_horizon(sim["t0"], sim["t1"])
     except ValueError as exc:
         r.fail("fault", f"{exc} (checked every 1 ms of the horizon)")
-    settings = {
+    settings: dict[str, Any] = {
         "name": name,
         "agents": agents_out,
         "graph": graph_out,

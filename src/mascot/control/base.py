@@ -113,3 +113,19 @@ class Controller:
     def describe(self) -> dict:
         """Metadata recorded in results."""
         return {"controller": self.name}
+
+    # Messages of the simulator's watch, in the controller's own terms.
+    def singular_message(self, agent: int, t: float, value: float) -> str:
+        """Why the solve stopped as ``singular`` (``singular_signal`` of ``agent`` reached ``value``)."""
+        return (
+            f"follower {agent + 1}'s {self.singular_signal} reached {value:.3g} at t = {t:.6g} s: the closed loop "
+            "is singular there"
+        )
+
+    def near_singular_message(self, agent: int, value: float, t: float) -> str:
+        """A warning: ``singular_signal`` of ``agent`` came down to ``value`` at ``t`` (but not to zero)."""
+        return f"follower {agent + 1}'s {self.singular_signal} fell to {value:.3g} at t = {t:.6g} s"
+
+    def counters_message(self, stats: dict) -> str:
+        """What the controller's counters say, appended to the run's message ("" when nothing)."""
+        return ""

@@ -67,7 +67,9 @@ class Nussbaum:
         """The scenario-file form: ``{"type": key}`` plus any fields."""
         from dataclasses import fields, is_dataclass
 
-        extra = {f.name: getattr(self, f.name) for f in fields(self)} if is_dataclass(self) else {}
+        extra: dict[str, object] = {}
+        if is_dataclass(self):
+            extra = {f.name: getattr(self, f.name) for f in fields(self)}
         return {"type": self.key, **extra}
 
     def __call__(self, kappa) -> np.ndarray:

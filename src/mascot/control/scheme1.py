@@ -9,6 +9,7 @@ from typing import ClassVar
 
 import numpy as np
 from numba import njit, prange
+from numpy.typing import ArrayLike
 
 from .._compiled import fast_tanh, solve_alpha_dot
 from .._validation import as_float_array, choice, finite_scalar, per_agent, positive
@@ -32,7 +33,7 @@ PAPER_CENTRES = (2.5, 1.5, 0.5, -0.5, -1.5, -2.5)
 
 def _paper_basis() -> GaussianFuzzyBasis:
     """The paper's six rules: centres 2.5, 1.5, ..., -2.5, width 1."""
-    return GaussianFuzzyBasis(centres=PAPER_CENTRES, widths=1.0)
+    return GaussianFuzzyBasis(centres=PAPER_CENTRES, widths=1.0)  # type: ignore[arg-type]  # array_like in, float array stored
 
 
 SIGNALS = (
@@ -94,20 +95,20 @@ class Scheme1(Controller, key="scheme1", label="Scheme 1 (this paper)"):
     basis: GaussianFuzzyBasis = param(
         kind="fuzzy", key="fuzzy", doc="fuzzy basis: Gaussian centres and widths", default_factory=_paper_basis
     )
-    rho1: np.ndarray = param(50.0, "design gain of alpha, eq. (25)", kind="per_agent", positive=True)
-    rho2: np.ndarray = param(10.0, "design gain of u, eq. (39)", kind="per_agent", positive=True)
-    gamma1: np.ndarray = param(10.0, "adaptation rate of W1, eq. (28)", kind="per_agent", positive=True)
-    gamma2: np.ndarray = param(10.0, "adaptation rate of W2, eq. (42)", kind="per_agent", positive=True)
-    eta1: np.ndarray = param(20.0, "leakage of W1, eq. (28)", kind="per_agent", positive=True)
-    eta2: np.ndarray = param(20.0, "leakage of W2, eq. (42)", kind="per_agent", positive=True)
-    eps1: np.ndarray = param(0.1, "epsilon*_i1 of the regressor (23)", kind="per_agent", positive=True)
-    eps2: np.ndarray = param(0.1, "epsilon*_i2 of the regressor (37)", kind="per_agent", positive=True)
+    rho1: ArrayLike = param(50.0, "design gain of alpha, eq. (25)", kind="per_agent", positive=True)
+    rho2: ArrayLike = param(10.0, "design gain of u, eq. (39)", kind="per_agent", positive=True)
+    gamma1: ArrayLike = param(10.0, "adaptation rate of W1, eq. (28)", kind="per_agent", positive=True)
+    gamma2: ArrayLike = param(10.0, "adaptation rate of W2, eq. (42)", kind="per_agent", positive=True)
+    eta1: ArrayLike = param(20.0, "leakage of W1, eq. (28)", kind="per_agent", positive=True)
+    eta2: ArrayLike = param(20.0, "leakage of W2, eq. (42)", kind="per_agent", positive=True)
+    eps1: ArrayLike = param(0.1, "epsilon*_i1 of the regressor (23)", kind="per_agent", positive=True)
+    eps2: ArrayLike = param(0.1, "epsilon*_i2 of the regressor (37)", kind="per_agent", positive=True)
     theta: float = param(0.01, "smoothing constant vartheta", positive=True)
     nussbaum: Nussbaum = param(kind="nussbaum", doc="N(kappa)", default_factory=KappaSquaredCos)
-    kappa1_0: np.ndarray = param(0.01, "initial kappa_i1", kind="per_agent")
-    kappa2_0: np.ndarray = param(0.01, "initial kappa_i2", kind="per_agent")
-    w1_0: np.ndarray = param(0.01, "initial W_i1: a number, M+1 numbers, or n rows of M+1", kind="weights")
-    w2_0: np.ndarray = param(0.01, "initial W_i2: a number, M+1 numbers, or n rows of M+1", kind="weights")
+    kappa1_0: ArrayLike = param(0.01, "initial kappa_i1", kind="per_agent")
+    kappa2_0: ArrayLike = param(0.01, "initial kappa_i2", kind="per_agent")
+    w1_0: ArrayLike = param(0.01, "initial W_i1: a number, M+1 numbers, or n rows of M+1", kind="weights")
+    w2_0: ArrayLike = param(0.01, "initial W_i2: a number, M+1 numbers, or n rows of M+1", kind="weights")
     alpha_dot: str = param("exact", "how alpha' is obtained", kind="choice", options=ALPHA_DOT_MODES)
     tau: float = param(0.01, "filter time constant of alpha_dot = 'filtered'", positive=True)
     name: str = "scheme1"
@@ -207,6 +208,28 @@ class Scheme1(Controller, key="scheme1", label="Scheme 1 (this paper)"):
             return np.zeros(n)
         inputs = 3.0 + np.diff(problem.graph.csr[0])
         return np.exp(-inputs * spacing[0] ** 2 / w[0] ** 2)
+
+    def singular_message(self, agent: int, t: float, value: float) -> str:
+        i = agent + 1
+        return (
+            f"the exact alpha-dot equation of follower {i} (alpha_{i}' in u_{i}, eq. (39)) became singular at "
+            f"t = {t:.6g} s: its denominator 1 + (d alpha/d v) a_{i}2 (actuator slope) N(kappa_{i}2) reached "
+            f"{value:.3g}; alpha' and u grow like its inverse"
+        )
+
+    def near_singular_message(self, agent: int, value: float, t: float) -> str:
+        return (
+            f"follower {agent + 1} passed near a singular exact alpha-dot (eq. (39)): its denominator fell to "
+            f"{value:.3g} at t = {t:.6g} s"
+        )
+
+    def counters_message(self, stats: dict) -> str:
+        if not (stats.get("alpha_dot_ambiguous") or stats.get("alpha_dot_failures")):
+            return ""
+        return (
+            f"; exact alpha-dot: {stats['alpha_dot_ambiguous']} evaluations without a guaranteed unique root, "
+            f"{stats['alpha_dot_failures']} without any root"
+        )
 
     def describe(self) -> dict:
         """Name, alpha-dot mode and Nussbaum function."""

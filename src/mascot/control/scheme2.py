@@ -20,6 +20,7 @@ from typing import ClassVar
 
 import numpy as np
 from numba import njit
+from numpy.typing import ArrayLike
 
 from .._validation import as_float_array, per_agent, positive
 from ..interface import Signal, StateLayout, signal_rows
@@ -79,20 +80,20 @@ class Scheme2(Controller, key="scheme2", label="Scheme 2 (reconstruction, publis
         Label used in results and figures.
     """
 
-    c1: np.ndarray = param(25.0, "first-layer gain", kind="per_agent", positive=True)
-    c2: np.ndarray = param(15.0, "second-layer gain", kind="per_agent", positive=True)
-    l2: np.ndarray = param(10.0, "dynamic surface filter gain (1/time constant)", kind="per_agent", positive=True)
-    kappa: np.ndarray = param(30.0, "Nussbaum adaptation gain", kind="per_agent", positive=True)
-    r1: np.ndarray = param(1.5, "first-layer robustness constant", kind="per_agent", positive=True)
-    r2: np.ndarray = param(1.5, "second-layer robustness constant", kind="per_agent", positive=True)
-    gamma: np.ndarray = param(1.8, "adaptation rate of theta", kind="per_agent", positive=True)
-    sigma: np.ndarray = param(0.5, "leakage of theta", kind="per_agent", positive=True)
-    centres: np.ndarray = param((2.5, 1.5, 0.5, -0.5, -1.5, -2.5), "RBF centres, used rule-wise", kind="numbers")
+    c1: ArrayLike = param(25.0, "first-layer gain", kind="per_agent", positive=True)
+    c2: ArrayLike = param(15.0, "second-layer gain", kind="per_agent", positive=True)
+    l2: ArrayLike = param(10.0, "dynamic surface filter gain (1/time constant)", kind="per_agent", positive=True)
+    kappa: ArrayLike = param(30.0, "Nussbaum adaptation gain", kind="per_agent", positive=True)
+    r1: ArrayLike = param(1.5, "first-layer robustness constant", kind="per_agent", positive=True)
+    r2: ArrayLike = param(1.5, "second-layer robustness constant", kind="per_agent", positive=True)
+    gamma: ArrayLike = param(1.8, "adaptation rate of theta", kind="per_agent", positive=True)
+    sigma: ArrayLike = param(0.5, "leakage of theta", kind="per_agent", positive=True)
+    centres: ArrayLike = param((2.5, 1.5, 0.5, -0.5, -1.5, -2.5), "RBF centres, used rule-wise", kind="numbers")
     width: float = param(1.0, "RBF width", positive=True)
     nussbaum: Nussbaum = param(kind="nussbaum", doc="N(zeta)", default_factory=KappaSquaredCos)
-    zeta1_0: np.ndarray = param(0.01, "initial zeta_i1", kind="per_agent")
-    zeta2_0: np.ndarray = param(0.01, "initial zeta_i2", kind="per_agent")
-    theta_0: np.ndarray = param(0.0, "initial theta_i", kind="per_agent")
+    zeta1_0: ArrayLike = param(0.01, "initial zeta_i1", kind="per_agent")
+    zeta2_0: ArrayLike = param(0.01, "initial zeta_i2", kind="per_agent")
+    theta_0: ArrayLike = param(0.0, "initial theta_i", kind="per_agent")
     name: str = "scheme2"
 
     signals = SIGNALS

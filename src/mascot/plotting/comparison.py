@@ -2,17 +2,14 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.ticker import SymmetricalLogLocator
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.ticker import SymmetricalLogLocator  # noqa: E402
-
-from ..simulation.result import SimulationResult  # noqa: E402
+from ..simulation.result import SimulationResult
 
 __all__ = ["comparison_figures", "COMPARISON_FIGURES"]
 
@@ -29,7 +26,7 @@ def comparison_figures(
     results: dict[str, SimulationResult],
     out_dir: str | Path,
     *,
-    labels: dict[str, str] | None = None,
+    labels: Mapping[str, str] | None = None,
     case_label: str = "",
     formats: Sequence[str] = ("png",),
     note: str = "",
@@ -64,9 +61,8 @@ def comparison_figures(
     rows = int(np.ceil(n / cols))
     paths = []
     for stem, name, ylabel, title in COMPARISON_FIGURES:
-        fig, axes = plt.subplots(
-            rows, cols, figsize=(11.0, 3.0 * rows + 1.2), sharex=True, squeeze=False, layout="constrained"
-        )
+        fig = Figure(figsize=(11.0, 3.0 * rows + 1.2), layout="constrained")
+        axes = fig.subplots(rows, cols, sharex=True, squeeze=False)
         for i in range(n):
             ax = axes.flat[i]
             if name == "x":
@@ -111,5 +107,4 @@ def comparison_figures(
             path = out_dir / f"{stem}.{fmt}"
             fig.savefig(path, dpi=120)
             paths.append(path)
-        plt.close(fig)
     return paths

@@ -5,13 +5,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from ..simulation.result import SimulationResult  # noqa: E402
+from ..simulation.result import SimulationResult
 
 __all__ = ["plot_signal", "paper_figures", "PAPER_FIGURES"]
 
@@ -53,7 +50,7 @@ def plot_signal(result: SimulationResult, name: str, ax=None, *, title: str | No
         raise TypeError(f"result: expected a SimulationResult, got {type(result).__name__}")
     values = result[name]
     if ax is None:
-        _, ax = plt.subplots(figsize=(7.0, 4.0), layout="constrained")
+        ax = Figure(figsize=(7.0, 4.0), layout="constrained").subplots()
     for i in range(values.shape[1]):
         ax.plot(result.t, values[:, i], lw=1.2, label=f"follower {i + 1}")
     if name == "x":
@@ -139,11 +136,11 @@ def paper_figures(
         if name not in result.signals:
             continue  # a controller without this signal (Scheme 2 has no weight vectors)
         number = first_number + k
-        fig, ax = plt.subplots(figsize=(7.0, 4.0), layout="constrained")
+        fig = Figure(figsize=(7.0, 4.0), layout="constrained")
+        ax = fig.subplots()
         plot_signal(result, name, ax, title=f"Fig. {number} ({label}): {title}{status}", units=units)
         for fmt in formats:
             path = out_dir / f"fig{number:02d}_{name}.{fmt}"
             fig.savefig(path, dpi=130)
             paths.append(path)
-        plt.close(fig)
     return paths

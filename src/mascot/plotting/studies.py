@@ -5,13 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from ..analysis.studies import TRACK_BAND, error_column, group_summary, pattern_grid  # noqa: E402
+from ..analysis.studies import TRACK_BAND, error_column, group_summary, pattern_grid
 
 __all__ = ["sign_pattern_heatmap", "metric_distributions", "parameter_map", "study_figures"]
 
@@ -22,19 +20,18 @@ def _save(fig, out_dir: Path, stem: str, formats) -> list[Path]:
         path = out_dir / f"{stem}.{fmt}"
         fig.savefig(path, dpi=130, bbox_inches="tight")
         paths.append(path)
-    plt.close(fig)
     return paths
 
 
 def _heat(ax, matrix, rows, cols, *, cmap, vmin, vmax, label, row_title, col_title):
     masked = np.ma.masked_invalid(matrix)
-    colormap = plt.get_cmap(cmap).with_extremes(bad="0.75")
+    colormap = matplotlib.colormaps[cmap].with_extremes(bad="0.75")
     image = ax.imshow(masked, cmap=colormap, vmin=vmin, vmax=vmax, aspect="auto", interpolation="nearest")
     ax.set_xticks(range(len(cols)), cols, rotation=90, fontfamily="monospace", fontsize=7)
     ax.set_yticks(range(len(rows)), rows, fontfamily="monospace", fontsize=7)
     ax.set_xlabel(col_title)
     ax.set_ylabel(row_title)
-    plt.colorbar(image, ax=ax, label=label, shrink=0.85)
+    ax.figure.colorbar(image, ax=ax, label=label, shrink=0.85)
 
 
 def sign_pattern_heatmap(frame: pd.DataFrame, out_dir, *, formats=("png",), band=TRACK_BAND):
@@ -45,7 +42,8 @@ def sign_pattern_heatmap(frame: pd.DataFrame, out_dir, *, formats=("png",), band
     with np.errstate(divide="ignore", invalid="ignore"):
         log_error = np.log10(error)
     size = max(4.0, 0.32 * len(cols) + 2.5)
-    fig, axes = plt.subplots(1, 2, figsize=(2 * size + 1.5, max(3.0, 0.32 * len(rows) + 2.0)), layout="constrained")
+    fig = Figure(figsize=(2 * size + 1.5, max(3.0, 0.32 * len(rows) + 2.0)), layout="constrained")
+    axes = fig.subplots(1, 2)
     titles = "signs of $a_{i1}$ (agents 1..n)", "signs of $a_{i2}$ (agents 1..n)"
     _heat(axes[0], rate, rows, cols, cmap="RdYlGn", vmin=0, vmax=1, label=f"fraction tracking (|dx| <= {band:g})",
           row_title=titles[0], col_title=titles[1])  # fmt: skip
@@ -64,7 +62,8 @@ def metric_distributions(frame: pd.DataFrame, out_dir, *, by: str | None = None,
     out_dir = Path(out_dir)
     finished = frame[frame["status"] == "success"]
     metrics = [m for m in (error_column(frame), "iae", "peak_abs_u", "control_energy") if m in frame]
-    fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.8), layout="constrained")
+    fig = Figure(figsize=(4.2 * len(metrics), 3.8), layout="constrained")
+    axes = fig.subplots(1, len(metrics))
     axes = np.atleast_1d(axes)
     groups = sorted(finished[by].unique()) if by else [None]
     for ax, metric in zip(axes, metrics, strict=True):
@@ -96,7 +95,8 @@ def parameter_map(frame: pd.DataFrame, keys: tuple[str, str], out_dir, *, format
         error[ys.index(y), xs.index(x)] = row["median_error"]
     with np.errstate(divide="ignore", invalid="ignore"):
         log_error = np.log10(error)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
+    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    axes = fig.subplots(1, 2)
     labels = [f"{v:g}" for v in xs], [f"{v:g}" for v in ys]
     finite = log_error[np.isfinite(log_error)]
     for ax, matrix, cmap, lims, label in (

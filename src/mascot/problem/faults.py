@@ -77,7 +77,7 @@ class Actuator:
     @classmethod
     def parameter_names(cls) -> tuple[str, ...]:
         """The parameters (every field but ``onset``)."""
-        return tuple(f.name for f in fields(cls) if f.name != "onset")
+        return tuple(f.name for f in fields(cls) if f.name != "onset")  # type: ignore[arg-type]
 
     @property
     def _params(self) -> tuple[str, ...]:
@@ -179,7 +179,7 @@ class Actuator:
     def describe(self) -> dict:
         """Type and parameters (expressions as their text), for metadata and scenario files."""
         out = {"type": type(self).__name__}
-        for f in fields(self):
+        for f in fields(self):  # type: ignore[arg-type]
             value = getattr(self, f.name)
             out[f.name] = value.text if isinstance(value, Expression) else value
         return out
@@ -388,5 +388,5 @@ def schedule_for(actuators: Sequence[Actuator]):
     namespace = {"np": np, "compose_pieces": compose_pieces}
     exec(compile(source, "<mascot fault schedule>", "exec"), namespace)
     func = namespace["schedule"]
-    func.__mascot_source__ = source
+    func.__mascot_source__ = source  # type: ignore[attr-defined]
     return func

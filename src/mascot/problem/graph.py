@@ -165,7 +165,7 @@ class Graph:
         rng = np.random.default_rng(seed)
         edges = {(int(rng.integers(0, i)), i) for i in range(1, n)}
         tree = sorted(edges, key=lambda e: e[1])
-        added = []
+        added: list[tuple[int, int]] = []
         while len(added) < extra:
             # Batches of candidates keep this fast for large n; duplicates and self-loops are skipped.
             for j, i in rng.integers(0, n, size=(max(16, 2 * (extra - len(added))), 2)):

@@ -62,7 +62,7 @@ class Problem:
         """Every follower's actuator."""
         if isinstance(self.actuator, Actuator):
             return (self.actuator,) * self.n
-        return self.actuator
+        return tuple(self.actuator)
 
     @property
     def shared_actuator(self) -> Actuator | None:
@@ -71,7 +71,7 @@ class Problem:
 
     def check_horizon(self, t0: float, t1: float) -> None:
         """Every time-varying actuator parameter is valid every 1 ms on [t0, t1] (ValueError if not)."""
-        seen = []
+        seen: list[Actuator] = []
         for a in self.actuators:
             if not any(a is b for b in seen):
                 seen.append(a)

@@ -51,6 +51,8 @@ _SOLVER_CONSTANTS = (
     "ST_STATUS",
     "ST_STEPS",
     "ST_REJECTED",
+    "ERROR_DOP853",
+    "DENSE_DOP853",
 )
 
 _HEADER = """\
@@ -125,7 +127,7 @@ def _constant_actuator(t, breaks, slopes, offsets):
     return None
 
 
-_constant_actuator.__mascot_source__ = "def schedule(t, breaks, slopes, offsets):\n    return None\n"
+_constant_actuator.__mascot_source__ = "def schedule(t, breaks, slopes, offsets):\n    return None\n"  # type: ignore[attr-defined]
 
 
 def _plant_functions(agents, schedule) -> dict[str, Callable]:
@@ -202,7 +204,7 @@ def _solver_source() -> str:
     parts = []
     for func in (_solver.initial_step, _solver.advance):
         node = ast.parse(textwrap.dedent(inspect.getsource(func))).body[0]
-        assert node.args.args[0].arg == "rhs"
+        assert isinstance(node, ast.FunctionDef) and node.args.args[0].arg == "rhs"
         node.args.args = node.args.args[1:]
         node.decorator_list = [ast.parse("njit(cache=CACHE)", mode="eval").body]
         parts.append(ast.unparse(node))
@@ -257,7 +259,7 @@ def _kernel_location(kernel: Callable) -> tuple[str, str] | None:
     module = sys.modules.get(module_name or "")
     if module is None or module_name == "__main__" or getattr(module, name or "", None) is not kernel:
         return None
-    if not getattr(module, "__file__", None):
+    if not getattr(module, "__file__", None) or module_name is None or name is None:
         return None
     return module_name, name
 
@@ -300,7 +302,8 @@ def _in_memory(funcs: dict[str, Callable], kernel: Callable, n_q: int, nussbaums
     text = _nussbaum_source(nussbaums) + _TEMPLATE + "\n\n" + _solver_source() + _batch_source(n_q)
     exec(compile(text, "<mascot plant>", "exec"), namespace)
     names = ("rhs", "derive", "initial_step", "advance")
-    return PlantKernels(*(namespace[k] for k in names), False, namespace["run_batch"])
+    rhs, derive, initial_step, advance = (namespace[k] for k in names)
+    return PlantKernels(rhs, derive, initial_step, advance, False, namespace["run_batch"])
 
 
 def _on_disk(sources: list[str], location: tuple[str, str], n_q: int, nussbaums: tuple, places: list) -> PlantKernels:
@@ -330,7 +333,7 @@ def _on_disk(sources: list[str], location: tuple[str, str], n_q: int, nussbaums:
     modules = {_compiled, _monitor, _solver, sys.modules[location[0]], *(sys.modules[m] for m, _ in places)}
     modules.add(sys.modules["mascot.interface"])
     for module in sorted(modules, key=lambda m: m.__name__):
-        digest.update(Path(module.__file__).read_bytes())
+        digest.update(Path(str(module.__file__)).read_bytes())
     name = f"mascot_plant_{digest.hexdigest()[:20]}"
     if name in sys.modules:
         module = sys.modules[name]
@@ -343,6 +346,8 @@ def _on_disk(sources: list[str], location: tuple[str, str], n_q: int, nussbaums:
             tmp.write_text(text)
             os.replace(tmp, path)  # atomic, so concurrent processes never see half a file
         spec = importlib.util.spec_from_file_location(name, path)
+        if spec is None or spec.loader is None:
+            raise OSError(f"cannot import the generated module {path}")
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module
         spec.loader.exec_module(module)
@@ -368,9 +373,11 @@ def plant_kernels(
         location = _kernel_location(kernel)
         places = [_kernel_location(cls.compiled) for cls in nussbaums]
         kernels = None
-        if location is not None and all(s is not None for s in sources) and all(places):
+        portable = [s for s in sources if s is not None]
+        found = [place for place in places if place is not None]
+        if location is not None and len(portable) == len(sources) and len(found) == len(places):
             try:
-                kernels = _on_disk(sources, location, n_q, nussbaums, places)
+                kernels = _on_disk(portable, location, n_q, nussbaums, found)
             except OSError:
                 kernels = None  # an unwritable cache folder: compile in memory instead
         if kernels is None:

@@ -1,11 +1,12 @@
 """Compiled explicit Runge-Kutta integrator with adaptive steps (Dormand-Prince 5(4), DOP853).
 
 The step-size control is SciPy's (``scipy.integrate.RK45`` / ``DOP853``): same tableaux, error
-norms, safety factor 0.9 and step factors in [0.2, 10]. Output on the requested grid is a cubic
-Hermite interpolation between accepted steps from the values and derivatives at both ends (both
-known after every step). The loop can pause after the first accepted step that passes
-``t_pause`` and be resumed with the same state, which gives exactly the step sequence of an
-uninterrupted run (used for progress bars).
+norms, safety factor 0.9 and step factors in [0.2, 10]. Each method is a ``Tableau`` that carries
+its own dense output: for RK45 a cubic Hermite interpolation between accepted steps from the
+values and derivatives at both ends (both known after every step); for DOP853 the method's own
+7th-order interpolant (three more stages on a step that passes an output time). The loop can
+pause after the first accepted step that passes ``t_pause`` and be resumed with the same state,
+which gives exactly the step sequence of an uninterrupted run (used for progress bars).
 
 ``initial_step`` and ``advance`` are written with the right-hand side ``rhs`` as their first
 parameter but are never compiled from here: ``_plant.py`` compiles them per plant with ``rhs``
@@ -15,9 +16,11 @@ bound as a global, which lets numba inline it and cache the result on disk.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _dop853
+
+from . import _dop853
 
 # The status codes, read by the generated module, and the watch functions ``advance`` calls.
 from ._monitor import (  # noqa: F401
@@ -36,8 +39,40 @@ from ._monitor import (  # noqa: F401
 ST_T, ST_H, ST_GRID, ST_STATUS, ST_STEPS, ST_REJECTED = range(6)
 
 
-def tableau(method: str):
-    """(A, B, C, E, E3, E5, error_order) of ``RK45`` or ``DOP853`` as float64 arrays."""
+# Error estimators and dense outputs the compiled loop knows.
+ERROR_RK45, ERROR_DOP853 = 0, 1
+DENSE_HERMITE, DENSE_DOP853 = 0, 1
+
+
+class Tableau(NamedTuple):
+    """An explicit Runge-Kutta method with its error estimate and dense output, for ``advance``.
+
+    ``a, b, c``: the stages; ``e`` (RK45) or ``e3, e5`` (DOP853): error weights over the stages
+    and the FSAL stage; ``error_order``: the exponent of the step-size control; ``error_kind``
+    and ``dense_kind``: which estimator and which interpolant (``ERROR_*``, ``DENSE_*``);
+    ``a_extra, c_extra, d``: the extra stages and coefficients of DOP853's interpolant (empty
+    otherwise).
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    e: np.ndarray
+    e3: np.ndarray
+    e5: np.ndarray
+    error_order: int
+    error_kind: int
+    dense_kind: int
+    a_extra: np.ndarray
+    c_extra: np.ndarray
+    d: np.ndarray
+
+
+METHODS = ("RK45", "DOP853")
+
+
+def tableau(method: str) -> Tableau:
+    """The ``Tableau`` of ``RK45`` (Dormand-Prince 5(4)) or ``DOP853`` (8(5,3)), float64."""
     if method == "RK45":
         a = np.array(
             [
@@ -52,18 +87,23 @@ def tableau(method: str):
         b = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
         c = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1])
         e = np.array([-71 / 57600, 0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
-        return a, b, c, e, np.zeros(7), np.zeros(7), 4
+        none = np.zeros((0, 0))
+        return Tableau(a, b, c, e, np.zeros(7), np.zeros(7), 4, ERROR_RK45, DENSE_HERMITE, none, np.zeros(0), none)
     if method == "DOP853":
         s = _dop853.N_STAGES
-        a = np.ascontiguousarray(_dop853.A[:s, :s], dtype=np.float64)
-        return (
-            a,
+        return Tableau(
+            np.ascontiguousarray(_dop853.A, dtype=np.float64),
             np.asarray(_dop853.B, dtype=np.float64),
-            np.asarray(_dop853.C[:s], dtype=np.float64),
+            np.asarray(_dop853.C, dtype=np.float64),
             np.zeros(s + 1),
             np.asarray(_dop853.E3, dtype=np.float64),
             np.asarray(_dop853.E5, dtype=np.float64),
             7,
+            ERROR_DOP853,
+            DENSE_DOP853,
+            np.ascontiguousarray(_dop853.A_EXTRA, dtype=np.float64),
+            np.asarray(_dop853.C_EXTRA, dtype=np.float64),
+            np.ascontiguousarray(_dop853.D, dtype=np.float64),
         )
     raise ValueError(f"method: unknown integrator {method!r}; choose 'RK45' or 'DOP853'")
 
@@ -101,19 +141,27 @@ def initial_step(rhs, t0, y0, f0, p, rtol, atol, order, t_span, counters):
 def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_steps, max_abs, counters, mon):
     """Integrate from st[ST_T] until t_end (or the first step past t_pause); y, fy updated in place.
 
-    ``out[k]`` receives the state at ``grid[k]`` for every grid time passed. ``tab`` is the
-    tuple returned by ``tableau``; DOP853 is recognised by its 12 stages. ``mon`` is what
+    ``out[k]`` receives the state at ``grid[k]`` for every grid time passed, from the method's
+    dense output. ``tab`` is a ``Tableau``. ``mon`` is what
     ``_monitor.record_step`` watches; its first entry receives the signals of every trial step.
     A step size that is not finite, or that falls below 10 spacings of max(|t|, t_end/1000),
     stops the solve, and ``_monitor.classify_failure`` names the stop.
     """
-    a, b, c, e, e3, e5, err_order = tab
+    a = tab.a
+    b = tab.b
+    c = tab.c
+    e = tab.e
+    e3 = tab.e3
+    e5 = tab.e5
     sig = mon[0]
     n_stages = b.size
-    dop853 = n_stages == 12
+    dop853 = tab.error_kind == ERROR_DOP853
+    dense7 = tab.dense_kind == DENSE_DOP853
+    n_extra = tab.c_extra.size
     n = y.size
-    expo = -1.0 / (err_order + 1.0)
-    k = np.empty((n_stages + 1, n))
+    expo = -1.0 / (tab.error_order + 1.0)
+    k = np.empty((n_stages + 1 + n_extra, n))
+    dense = np.empty((tab.d.shape[0] + 3, n))
     y_new = np.empty(n)
     f_new = np.empty(n)
     stage = np.empty(n)
@@ -212,6 +260,38 @@ def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_s
         status = record_step(t_new, y_new, slot, mon)
         if status != RUNNING:
             break
+        if dense7 and gi < grid.size and grid[gi] <= t_new:
+            # DOP853's interpolant (as scipy's Dop853DenseOutput): three more stages, then seven
+            # coefficient rows F; y(t + x h) = y + F0 x + F1 x(1-x) + F2 x^2(1-x) + ... (nested).
+            for s in range(n_extra):
+                row = n_stages + 1 + s
+                for i in range(n):
+                    acc = 0.0
+                    for j in range(row):
+                        acc += tab.a_extra[s, j] * k[j, i]
+                    stage[i] = y[i] + hh * acc
+                rhs(t + tab.c_extra[s] * hh, stage, p, k[row], empty_sig, counters)
+            for i in range(n):
+                delta = y_new[i] - y[i]
+                dense[0, i] = delta
+                dense[1, i] = hh * fy[i] - delta
+                dense[2, i] = 2.0 * delta - hh * (f_new[i] + fy[i])
+            for r in range(tab.d.shape[0]):
+                for i in range(n):
+                    acc = 0.0
+                    for j in range(k.shape[0]):
+                        acc += tab.d[r, j] * k[j, i]
+                    dense[3 + r, i] = hh * acc
+            while gi < grid.size and grid[gi] <= t_new:
+                x = (grid[gi] - t) / hh
+                for i in range(n):
+                    acc = 0.0
+                    for r in range(dense.shape[0] - 1, -1, -1):
+                        acc += dense[r, i]
+                        # Counting from the last row: even positions take x, odd ones 1 - x.
+                        acc *= x if (dense.shape[0] - 1 - r) % 2 == 0 else 1.0 - x
+                    out[gi, i] = y[i] + acc
+                gi += 1
         # Hermite interpolation onto every grid time in (t, t_new].
         while gi < grid.size and grid[gi] <= t_new:
             s = (grid[gi] - t) / hh

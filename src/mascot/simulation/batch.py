@@ -21,7 +21,7 @@ from . import _solver
 from ._engine import schedule
 from ._plant import plant_kernels
 from .result import SimulationResult
-from .simulate import NON_FINITE, SHARED_WATCH, SolverOptions, _grid, _Run, finish_run, start_run
+from .simulate import NON_FINITE, SHARED_WATCH, SolverOptions, _grid, _Run, check_call, finish_run, start_run
 
 __all__ = ["simulate_batch", "BatchResult", "apply_variation"]
 
@@ -35,9 +35,10 @@ class BatchResult:
     Attributes
     ----------
     rows : list of dict
-        Per run: its index, the variation, status, t_final, steps, the failing follower (0 when
-        none), the smallest exact alpha-dot denominator, a ``near_singular`` warning and the
-        overall (worst-agent) tracking metrics.
+        Per run: its index, the variation, status, t_final, steps, right-hand-side evaluations
+        (``nfev``) and the controller's counters, the failing follower (0 when none), the
+        smallest exact alpha-dot denominator, a ``near_singular`` warning and the overall
+        (worst-agent) tracking metrics.
     results : list of SimulationResult or None
         The trajectories, when ``keep_results=True``.
     wall_time_s : float
@@ -51,7 +52,9 @@ class BatchResult:
 
 def apply_variation(problem: Problem, controller: Controller, variation: dict) -> tuple[Problem, Controller]:
     """Problem and controller with ``{"agents.a1": ..., "fault.omega": ..., "controller.rho1": ...}`` set."""
-    agents_kw, fault_kw, ctrl_kw = {}, {}, {}
+    agents_kw: dict[str, object] = {}
+    fault_kw: dict[str, object] = {}
+    ctrl_kw: dict[str, object] = {}
     for key, value in variation.items():
         section, _, name = key.partition(".")
         if section not in _SECTIONS or not name:
@@ -60,13 +63,13 @@ def apply_variation(problem: Problem, controller: Controller, variation: dict) -
             )
         {"agents": agents_kw, "fault": fault_kw, "controller": ctrl_kw}[section][name] = value
     try:
-        agents = replace(problem.agents, **agents_kw) if agents_kw else problem.agents
+        agents = replace(problem.agents, **agents_kw) if agents_kw else problem.agents  # type: ignore[arg-type]
         if fault_kw and problem.shared_actuator is None:
             raise ValueError(
                 f"variations: {sorted(fault_kw)} need one fault for every follower; this problem gives each its own"
             )
-        actuator = replace(problem.actuator, **fault_kw) if fault_kw else problem.actuator
-        controller = replace(controller, **ctrl_kw) if ctrl_kw else controller
+        actuator = replace(problem.actuator, **fault_kw) if fault_kw else problem.actuator  # type: ignore[type-var]
+        controller = replace(controller, **ctrl_kw) if ctrl_kw else controller  # type: ignore[type-var]
     except TypeError as exc:
         raise ValueError(f"variations: {exc}") from None
     return replace(problem, agents=agents, actuator=actuator), controller
@@ -138,12 +141,13 @@ def simulate_batch(
         One row per run (status and worst-agent metrics), in the order of ``variations``.
     """
     start = time.perf_counter()
-    solver = SolverOptions() if solver is None else solver
+    solver, t0, t1 = check_call(problem, controller, solver, t0, t1)
     if int(chunk_size) != chunk_size or chunk_size < 1:
         raise ValueError(f"chunk_size: expected a positive integer, got {chunk_size!r}")
     grid = _grid(float(t0), float(t1), saveat)
     tab = _solver.tableau(solver.method)
-    rows, results = [], [] if keep_results else None
+    rows: list[dict] = []
+    results: list[SimulationResult] | None = [] if keep_results else None
     kernels = None
     for first in range(0, len(variations), chunk_size):
         chunk = variations[first : first + chunk_size]
@@ -181,7 +185,7 @@ def simulate_batch(
         # Runs differ in cost by orders of magnitude: hand them out one at a time, not in blocks.
         with numba.parallel_chunksize(1):
             kernels.run_batch(
-                plant, q, work, y, fy, st, grid, out, tab, solver.rtol, solver.atol, tab[-1],
+                plant, q, work, y, fy, st, grid, out, tab, solver.rtol, solver.atol, tab.error_order,
                 int(solver.max_steps), solver.max_abs_state, counters, float(t0), float(t1), mon,
             )  # fmt: skip
         for r, run in enumerate(runs):
@@ -212,11 +216,13 @@ def simulate_batch(
                     "status": done.status,
                     "t_final": done.stats["t_final"],
                     "steps": done.stats["steps"],
+                    "nfev": done.stats["nfev"],
+                    **{name: done.stats[name] for name in pairs[r][1].counter_names},
                     **_diagnostics(done.stats),
                     **metrics["overall"],
                 }
             )
-            if keep_results:
+            if results is not None:
                 results.append(result)
     return BatchResult(rows, results, time.perf_counter() - start)
 

@@ -186,7 +186,7 @@ class Verification:
             for i, change in enumerate(values):
                 if np.isfinite(change):
                     finite[f"{name} of follower {i + 1}"] = change
-        worst = max(finite, key=finite.get) if finite else None
+        worst = max(finite, key=lambda name: finite[name]) if finite else None
         verdict = "converged" if self.converged else "UNCONVERGED"
         tail = f"; largest relative change {finite[worst]:.2g} ({worst})" if worst else ""
         status = "" if self.status == self.reference_status else f"; status {self.status} -> {self.reference_status}"

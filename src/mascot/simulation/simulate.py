@@ -160,24 +160,9 @@ def simulate(
     SimulationResult
         Signals on the output grid up to where the solve stopped, statistics and status.
     """
-    if not isinstance(problem, Problem):
-        raise TypeError(f"problem: expected a Problem, got {type(problem).__name__}")
-    if not isinstance(controller, Controller) or getattr(type(controller), "kernel", None) is None:
-        kind = type(controller).__name__
-        raise TypeError(f"controller: expected a Controller with a compiled kernel, got {kind}")
-    solver = SolverOptions() if solver is None else solver
-    if not isinstance(solver, SolverOptions):
-        raise TypeError(f"solver: expected SolverOptions, got {type(solver).__name__}")
-    t0 = finite_scalar("t0", t0)
-    t1 = finite_scalar("t1", t1)
-    if t1 <= t0:
-        raise ValueError(f"t1: must be greater than t0 = {t0}, got {t1}")
+    solver, t0, t1 = check_call(problem, controller, solver, t0, t1)
     grid = _grid(t0, t1, saveat, max_output_times)
     _check_output_memory(grid.size, problem, controller, max_output_bytes)
-    try:
-        problem.check_horizon(t0, t1)
-    except ValueError as exc:
-        raise ValueError(f"fault: {exc} (checked every 1 ms of the horizon)") from None
 
     start = time.perf_counter()
     p = pack(problem, controller)
@@ -199,10 +184,10 @@ def simulate(
         ) from exc
     tab = _solver.tableau(solver.method)
     run.st[_solver.ST_H] = kernels.initial_step(
-        t0, run.y, run.fy, run.p, solver.rtol, solver.atol, tab[-1], t1 - t0, run.counters
+        t0, run.y, run.fy, run.p, solver.rtol, solver.atol, tab.error_order, t1 - t0, run.counters
     )
-    args = (grid, run.out, run.p, tab, solver.rtol, solver.atol, int(solver.max_steps), solver.max_abs_state)
-    args = (*args, run.counters, run.mon)
+    args = (grid, run.out, run.p, tab, solver.rtol, solver.atol, int(solver.max_steps), solver.max_abs_state,
+            run.counters, run.mon)  # fmt: skip
     # A zero-length call compiles the solver for this plant, so the compile time is reported apart.
     kernels.advance(run.y, run.fy, run.st, t0, t0, *args)
     run.st[_solver.ST_STATUS] = _solver.RUNNING
@@ -248,6 +233,27 @@ def simulate(
     if throw and not result.success:
         raise SimulationError(result.message, result)
     return result
+
+
+def check_call(problem, controller, solver, t0, t1) -> tuple[SolverOptions, float, float]:
+    """The checks ``simulate`` and ``simulate_batch`` share: types, horizon, fault parameters over it."""
+    if not isinstance(problem, Problem):
+        raise TypeError(f"problem: expected a Problem, got {type(problem).__name__}")
+    if not isinstance(controller, Controller) or getattr(type(controller), "kernel", None) is None:
+        kind = type(controller).__name__
+        raise TypeError(f"controller: expected a Controller with a compiled kernel, got {kind}")
+    solver = SolverOptions() if solver is None else solver
+    if not isinstance(solver, SolverOptions):
+        raise TypeError(f"solver: expected SolverOptions, got {type(solver).__name__}")
+    t0 = finite_scalar("t0", t0)
+    t1 = finite_scalar("t1", t1)
+    if t1 <= t0:
+        raise ValueError(f"t1: must be greater than t0 = {t0}, got {t1}")
+    try:
+        problem.check_horizon(t0, t1)
+    except ValueError as exc:
+        raise ValueError(f"fault: {exc} (checked every 1 ms of the horizon)") from None
+    return solver, t0, t1
 
 
 def _check_output_memory(points: int, problem: Problem, controller: Controller, limit: float) -> None:
@@ -367,8 +373,8 @@ def start_run(
     integrand_rows = np.array([names.index("dx"), names.index("u")], dtype=np.int64)
     previous = np.ascontiguousarray(sig[integrand_rows])
     integrals = np.zeros((INTEGRAL_ROWS, n))
-    mon = (sig, track, envelope, peak, np.full_like(peak, t0), np.int64(sing_row), diag, info)
-    mon = (*mon, integrand_rows, integrals, previous)
+    mon = (sig, track, envelope, peak, np.full_like(peak, t0), np.int64(sing_row), diag, info,
+           integrand_rows, integrals, previous)  # fmt: skip
     st = np.array([t0, 0.0, 0.0, 0.0, 0.0, 0.0])
     out = np.full((grid.size, y.size), np.nan)
     if grid[0] == t0:
@@ -424,7 +430,7 @@ def finish_run(kernels, controller: Controller, problem: Problem, grid, run: _Ru
         dict(zip(("iae", "ise", "itae", "control_energy"), integrals.copy(), strict=True)),
     )
     counter_names = ("nfev", *controller.counter_names)
-    stats = {
+    stats: dict[str, object] = {
         "steps": int(run.st[_solver.ST_STEPS]),
         "rejected_steps": int(run.st[_solver.ST_REJECTED]),
         "t_final": float(run.st[_solver.ST_T]),
@@ -439,15 +445,10 @@ def finish_run(kernels, controller: Controller, problem: Problem, grid, run: _Ru
         stats["t_min_alpha_dot_denominator"] = float(diag[D_MIN_T, i])
         stats["near_singular"] = bool(diag[D_MIN, i] < NEAR_SINGULAR_DENOMINATOR) and status != "singular"
         if stats["near_singular"]:
-            message += (
-                f"; warning: follower {i + 1} passed near a singular exact alpha-dot (eq. (39)): its denominator "
-                f"fell to {diag[D_MIN, i]:.3g} at t = {diag[D_MIN_T, i]:.6g} s"
+            message += "; warning: " + controller.near_singular_message(
+                i, float(diag[D_MIN, i]), float(diag[D_MIN_T, i])
             )
-    if stats.get("alpha_dot_ambiguous") or stats.get("alpha_dot_failures"):
-        message += (
-            f"; exact alpha-dot: {stats['alpha_dot_ambiguous']} evaluations without a guaranteed unique root, "
-            f"{stats['alpha_dot_failures']} without any root"
-        )
+    message += controller.counters_message(stats)
     return _Done(t_out, states, signals, extrema, status, message, stats)
 
 
@@ -463,7 +464,9 @@ def derived_signals(kernels, controller: Controller, n: int, grid, out, st, p) -
     return t_out, states, {name: np.ascontiguousarray(signals_arr[:, k, :]) for k, name in enumerate(names)}
 
 
-def status_message(st, info, y, fy, n: int, solver: SolverOptions, controller=None) -> tuple[str, str, int | None]:
+def status_message(
+    st, info, y, fy, n: int, solver: SolverOptions, controller: Controller
+) -> tuple[str, str, int | None]:
     """(status, message, failing follower numbered from 1 or None) of a finished solve."""
     code = int(st[_solver.ST_STATUS])
     t = st[_solver.ST_T]
@@ -490,16 +493,11 @@ def status_message(st, info, y, fy, n: int, solver: SolverOptions, controller=No
         return "escaped", message, i + 1
     if code == _solver.SINGULAR:
         i = agent
-        message = (
-            f"the exact alpha-dot equation of follower {i + 1} (alpha_{i + 1}' in u_{i + 1}, eq. (39)) became singular "
-            f"at t = {t:.6g} s: its denominator 1 + (d alpha/d v) a_{i + 1}2 (actuator slope) N(kappa_{i + 1}2) "
-            f"reached {info[I_EVIDENCE]:.3g}; alpha' and u grow like its inverse"
-        )
-        return "singular", message, i + 1
+        return "singular", controller.singular_message(i, float(t), float(info[I_EVIDENCE])), i + 1
     if code == _solver.DIVERGED:
         k = int(np.argmax(np.where(np.isfinite(y), np.abs(y), np.inf)))
         label = None
-        if k >= 2 * n and controller is not None:
+        if k >= 2 * n:
             label = controller.state_label(k - 2 * n, n)
         if k < 2 * n:
             i, what = k % n, f"x_{k % n + 1}" if k < n else f"v_{k % n + 1}"

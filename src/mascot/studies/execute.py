@@ -26,6 +26,7 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from .. import __version__
 from ..registry import plugin_modules
@@ -191,7 +192,7 @@ class _ProcessExecutor:
 
     def __init__(self, workers: int):
         self.workers = workers
-        self.pool = None
+        self.pool: Any = None
 
     def __enter__(self):
         from concurrent.futures import ProcessPoolExecutor
@@ -206,7 +207,7 @@ class _ProcessExecutor:
         from concurrent.futures import as_completed
         from concurrent.futures.process import BrokenProcessPool
 
-        processes = {}
+        processes: dict = {}
         futures = [self.pool.submit(run_chunk, task) for task in tasks]
         processes.update(getattr(self.pool, "_processes", None) or {})
         try:
@@ -250,8 +251,8 @@ class _DaskExecutor:
         self.address = address
         self.workers = workers
         self.cluster = None
-        self.client = None
-        self.futures = []
+        self.client: Any = None
+        self.futures: list = []
 
     def __enter__(self):
         try:

@@ -40,6 +40,7 @@ import itertools
 import json
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import tomli_w
@@ -270,7 +271,7 @@ def _random(r: Reader, raw, scenario: Scenario) -> tuple[dict, dict]:
     vary = raw["vary"]
     if not isinstance(vary, dict) or not vary:
         r.fail("random.vary", "expected a table of key = { distribution = [...] }")
-    dists = {}
+    dists: dict[str, dict] = {}
     for key, dist in vary.items():
         path = f'random.vary."{key}"'
         _check_key(r, key, path, scenario)
@@ -281,9 +282,11 @@ def _random(r: Reader, raw, scenario: Scenario) -> tuple[dict, dict]:
 def _draw(rng: np.random.Generator, dist: dict, count: int, n: int) -> np.ndarray:
     size = (count, n if dist["per_agent"] else 1)
     if "uniform" in dist:
-        return rng.uniform(*dist["uniform"], size=size)
+        low, high = dist["uniform"]
+        return rng.uniform(low, high, size=size)
     if "normal" in dist:
-        return rng.normal(*dist["normal"], size=size)
+        mean, std = dist["normal"]
+        return rng.normal(mean, std, size=size)
     if "loguniform" in dist:
         low, high = np.log(dist["loguniform"])
         return np.exp(rng.uniform(low, high, size=size))
@@ -349,7 +352,7 @@ def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = Fal
     if not isinstance(name, str) or not name:
         r.fail("name", f"expected a non-empty string, got {kind_of(name)}")
     directions = r.choice(raw.get("directions", "none"), "directions", DIRECTIONS)
-    settings = {
+    settings: dict[str, Any] = {
         "name": name,
         "base": base_name,
         "directions": directions,
@@ -388,7 +391,8 @@ def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = Fal
         r.fail("t1", f"the base's fault over this horizon: {exc}")
     grid = _grid(r, raw.get("grid", {}), scenario)
     settings["grid"] = grid
-    random, dists = ({"draws": 1, "seed": 0, "vary": {}}, {})
+    random: dict[str, Any] = {"draws": 1, "seed": 0, "vary": {}}
+    dists: dict[str, dict] = {}
     if "random" in raw:
         random, dists = _random(r, raw["random"], scenario)
     settings["random"] = random
@@ -412,11 +416,13 @@ def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = Fal
     rng = np.random.default_rng(random["seed"])
     drawn = {key: _draw(rng, dist, draws, n) for key, dist in dists.items()}
     base_a1, base_a2 = np.abs(scenario.problem.agents.a1), np.abs(scenario.problem.agents.a2)
-    variations, columns = [], []
+    variations: list[dict] = []
+    columns: list[dict[str, Any]] = []
     for p, (s1, s2) in enumerate(patterns):
         for g, point in enumerate(grid_points):
             for d in range(draws):
-                variation, cols = {}, {"run": len(variations)}
+                variation: dict[str, Any] = {}
+                cols: dict[str, Any] = {"run": len(variations)}
                 if directions != "none":
                     variation["agents.a1"] = (base_a1 * s1).tolist()
                     variation["agents.a2"] = (base_a2 * s2).tolist()
