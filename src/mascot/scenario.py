@@ -363,16 +363,9 @@ def _controller(r: _Reader, raw, n: int) -> tuple[dict, Controller]:
 
 
 def _solver(r: _Reader, raw) -> tuple[dict, SolverOptions]:
-    raw = r.table(raw, "solver", ("method", "rtol", "atol", "max_steps", "max_abs_state", "parallel_agents"))
-    out: dict[str, Any] = {
-        "method": r.choice(raw.get("method", "RK45"), "solver.method", ("RK45", "DOP853")),
-        "rtol": r.number(raw.get("rtol", 1e-6), "solver.rtol", positive=True),
-        "atol": r.number(raw.get("atol", 1e-9), "solver.atol", positive=True),
-        "max_steps": r.integer(raw.get("max_steps", 5_000_000), "solver.max_steps", minimum=0),
-        "max_abs_state": r.number(raw.get("max_abs_state", 1e10), "solver.max_abs_state", positive=True),
-        "parallel_agents": r.integer(raw.get("parallel_agents", 128), "solver.parallel_agents", minimum=0),
-    }
-    return out, SolverOptions(**out)
+    raw = r.table(raw, "solver", allowed_keys(SolverOptions))
+    out, kwargs = read_fields(r, SolverOptions, raw, "solver", 0)
+    return out, SolverOptions(**kwargs)
 
 
 def _simulation(r: _Reader, raw) -> dict:
@@ -509,7 +502,12 @@ def template_text() -> str:
         note += "; > 0" if meta.positive else ""
         note += f"; {', '.join(meta.options)}" if meta.options else ""
         section.append(_commented(tomli_w.dumps({key: value}).strip(), note))
-    return text.replace("{fault_doc}", "\n".join(lines)).replace("{controller}", "\n".join(section + [""] + tables))
+    solver = ["[solver]"]
+    for f, meta in params_of(SolverOptions):
+        value = default_of(f)
+        solver.append(_commented(tomli_w.dumps({f.name: value}).strip(), meta.doc))
+    text = text.replace("{fault_doc}", "\n".join(lines)).replace("{controller}", "\n".join(section + [""] + tables))
+    return text.replace("{solver}", "\n".join(solver))
 
 
 def _commented(line: str, comment: str) -> str:

@@ -10,6 +10,7 @@ import numpy as np
 
 from .._validation import MAX_OUTPUT_TIMES, choice, finite_scalar
 from ..control.base import Controller
+from ..params import param
 from ..problem.problem import Problem
 from . import _solver
 from ._engine import initial_state, pack, schedule, signal_names, start_filters
@@ -30,6 +31,7 @@ from ._monitor import (
     INTEGRAL_ROWS,
 )
 from ._plant import plant_kernels
+from ._solver import METHODS
 from .result import Extrema, SimulationError, SimulationResult, Verification
 
 __all__ = ["SolverOptions", "simulate"]
@@ -65,15 +67,19 @@ class SolverOptions:
         either way; ``simulate_batch`` always runs each run on one thread.
     """
 
-    method: str = "RK45"
-    rtol: float = 1e-6
-    atol: float = 1e-9
-    max_steps: int = 5_000_000
-    max_abs_state: float = 1e10
-    parallel_agents: int = 128
+    method: str = param("RK45", "RK45 (Dormand-Prince 5(4)) or DOP853 (8(5,3))", kind="choice", options=METHODS)
+    rtol: float = param(1e-6, "relative tolerance", positive=True)
+    atol: float = param(1e-9, "absolute tolerance", positive=True)
+    max_steps: int = param(5_000_000, "stop with status max_steps after this many steps (0: never)", kind="integer",
+                           nonnegative=True)  # fmt: skip
+    max_abs_state: float = param(1e10, 'a larger state stops the run ("escaped" or "diverged")', positive=True)
+    parallel_agents: int = param(
+        128, "from this many agents on, a run shares the agents among threads (0: never)", kind="integer",
+        nonnegative=True,
+    )  # fmt: skip
 
     def __post_init__(self) -> None:
-        choice("method", self.method, ("RK45", "DOP853"))
+        choice("method", self.method, METHODS)
         finite_scalar("rtol", self.rtol, positive_only=True)
         finite_scalar("atol", self.atol, positive_only=True)
         finite_scalar("max_abs_state", self.max_abs_state, positive_only=True)
