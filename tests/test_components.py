@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pytest
 from numba import njit
 
 import mascot
@@ -15,6 +16,7 @@ from mascot.control.nussbaum import Nussbaum
 from mascot.interface import Signal, StateLayout, signal_rows
 from mascot.params import param
 from mascot.problem.faults import Actuator
+from mascot.registry import LEADERS, form
 from mascot.scenario import loads_scenario
 
 
@@ -112,6 +114,16 @@ class SurfaceNussbaum(mascot.Controller, key="surface-nussbaum", label="sliding 
 
 SurfaceNussbaum.kernel = surface_kernel
 
+
+# --- a leader: a ramp, registered as a constructor of a Leader subclass ---------------------
+class RampLeader(mascot.Leader):
+    @classmethod
+    @form(LEADERS, "ramp")
+    def ramp(cls, slope: float = 0.1, start: float = 0.0) -> mascot.Leader:
+        """x_d = start + slope t."""
+        return mascot.Leader([start, slope])
+
+
 SCENARIO = """
 name = "surface"
 [agents]
@@ -179,8 +191,6 @@ def test_a_new_scheme_fault_and_nussbaum_run_from_a_scenario_file(tmp_path):
 
 
 def test_a_bad_value_of_a_new_component_is_named_in_one_line():
-    import pytest
-
     from mascot.scenario import ScenarioError
 
     with pytest.raises(ScenarioError, match=r"^surface.toml: controller.lam: must be > 0, got -1$"):
@@ -189,6 +199,17 @@ def test_a_bad_value_of_a_new_component_is_named_in_one_line():
         loads_scenario(SCENARIO.replace("k_neg = 0.6", "k_neg = 0"), source="surface.toml")
     with pytest.raises(ScenarioError, match=r"controller.nussbaum.type: unknown option 'kappa5cos'; did you mean"):
         loads_scenario(SCENARIO.replace('"kappa4cos"', '"kappa5cos"'), source="surface.toml")
+
+
+def test_a_new_leader_form_is_read_by_its_own_signature():
+    from mascot.scenario import ScenarioError
+
+    text = SCENARIO.replace('type = "sinusoid"\noffset = 0.2\namplitude = 0.5', 'type = "ramp"\nslope = 0.05')
+    scenario = loads_scenario(text, source="ramp.toml")
+    assert scenario.settings["leader"] == {"type": "ramp", "slope": 0.05, "start": 0.0}
+    np.testing.assert_allclose(scenario.problem.leader(np.array([2.0]))[0], [0.1])
+    with pytest.raises(ScenarioError, match=r"^ramp.toml: leader.slope: expected a number, got a string$"):
+        loads_scenario(text.replace("slope = 0.05", 'slope = "steep"'), source="ramp.toml")
 
 
 def test_compare_takes_a_new_scheme_by_its_key(tmp_path):

@@ -30,7 +30,7 @@ def test_leader_builders():
     np.testing.assert_allclose(Leader.sinusoid(0.2, 0.5)(np.pi / 2)[0], 0.7)
     assert Leader.constant(3.0)(10.0)[0] == 3.0
     np.testing.assert_allclose(Leader.polynomial([1, 2, 3])(2.0), (17.0, 14.0, 6.0))
-    with pytest.raises(ValueError, match="frequencies, phases"):
+    with pytest.raises(ValueError, match="frequencies: expected one per amplitude"):
         Leader([0], [1, 2], [1], [0])
     with pytest.raises(ValueError, match="amplitudes: every entry must be finite"):
         Leader.sinusoid(0.0, np.inf)

@@ -8,6 +8,7 @@ sweep files, their defaults and their messages come from the component's own def
 from __future__ import annotations
 
 import difflib
+import inspect
 import tomllib
 from dataclasses import MISSING
 from importlib import resources
@@ -223,6 +224,53 @@ def read_fields(r: Reader, cls, raw: dict, path: str, n: int) -> tuple[dict, dic
             out[key] = r.weights(value, where)
         kwargs[f.name] = out[key]
     return out, kwargs
+
+
+def read_form(r: Reader, registry, raw, path: str, kind_key: str, default_kind: str | None, **given):
+    """(settings, object) of a registered constructor (``mascot.registry.form``) named by
+    ``raw[kind_key]``: its keyword arguments read from ``raw`` as their ``Param`` says; ``given``
+    are passed as they are (the number of followers)."""
+    if not isinstance(raw, dict):
+        r.fail(path, f"expected a table, got {kind_of(raw)}")
+    if default_kind is None and kind_key not in raw:
+        r.fail(join(path, kind_key), "missing required key")
+    kind = r.choice(raw.get(kind_key, default_kind), join(path, kind_key), registry.keys())
+    spec = registry.get(kind)
+    for key in raw:
+        if key != kind_key and key not in spec.params:
+            users = [k for k, other in registry.items() if key in other.params]
+            if users:
+                r.fail(join(path, key), f"only used with {kind_key} = {users[0]!r}")
+            r.table({key: None}, path, (kind_key, *spec.params))  # unknown key, with a hint
+    out: dict[str, Any] = {kind_key: kind}
+    kwargs: dict[str, Any] = {}
+    for name, (param, default) in spec.params.items():
+        where = join(path, name)
+        if name not in raw:
+            if default is inspect.Parameter.empty:
+                r.fail(where, "missing required key")
+            if default is None:
+                continue
+        value = raw.get(name, default)
+        checks = {"positive": param.positive, "nonnegative": param.nonnegative}
+        if param.kind == "numbers":
+            kwargs[name] = r.number_list(value, where, **checks)
+        elif param.kind == "integer":
+            kwargs[name] = r.integer(value, where, minimum=1 if param.positive else 0 if param.nonnegative else None)
+        else:
+            kwargs[name] = r.number(value, where, **checks)
+        out[name] = kwargs[name]
+    try:
+        return out, spec.build(**given, **kwargs)
+    except ValueError as exc:
+        if isinstance(exc, r.error):
+            raise
+        text = str(exc)
+        key, _, reason = text.partition(": ")
+        r.fail(
+            join(path, key) if reason and key in spec.params else path,
+            reason if reason and key in spec.params else text,
+        )
 
 
 def allowed_keys(cls) -> tuple[str, ...]:

@@ -11,7 +11,7 @@ import difflib
 from collections.abc import Callable, Iterator
 from typing import Any
 
-__all__ = ["Registry", "CONTROLLERS", "FAULTS", "NUSSBAUM", "LEADERS", "GRAPH_BUILDERS"]
+__all__ = ["Registry", "Form", "form", "CONTROLLERS", "FAULTS", "NUSSBAUM", "LEADERS", "GRAPH_BUILDERS"]
 
 
 class Registry:
@@ -70,6 +70,45 @@ class Registry:
             return func
 
         return register
+
+
+class Form:
+    """A constructor registered by key: its keyword arguments (from its signature) and how a file
+    gives each (``mascot.params.Param``; a number unless said otherwise)."""
+
+    def __init__(self, func: Callable, params: dict, doc: str = ""):
+        self.func = func
+        self.params = params
+        self.doc = doc
+
+    def build(self, **kwargs):
+        """Call the constructor on the class it is defined in (a module-level class)."""
+        owner = self.func.__globals__[self.func.__qualname__.split(".")[0]]
+        return self.func(owner, **kwargs)
+
+
+def form(registry: Registry, key: str, **params) -> Callable:
+    """Register a classmethod constructor (``@classmethod`` above this decorator) under ``key``."""
+
+    def register(func):
+        import inspect
+
+        from .params import Param
+
+        specs = {}
+        for name, parameter in list(inspect.signature(func).parameters.items())[1:]:
+            if name in ("n",):
+                continue  # given by the reader (the number of followers)
+            spec = params.get(name, Param("number"))
+            default = parameter.default
+            if not isinstance(spec, Param):
+                spec, default = spec  # a file's default (a seed of 0 rather than none, for repeatable runs)
+            specs[name] = (spec, default)
+        doc = (func.__doc__ or "").strip().splitlines()[0] if func.__doc__ else ""
+        registry.add(key, Form(func, specs, doc.replace("``", "")))
+        return func
+
+    return register
 
 
 def _qualname(member: Any) -> str:

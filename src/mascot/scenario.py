@@ -23,8 +23,8 @@ from ._validation import MAX_OUTPUT_TIMES
 from .control.base import Controller
 from .problem import Agents, ExpressionError, Graph, Leader, NoFault, Problem, compile_expression
 from .problem.faults import Actuator, Chain
-from .reader import Reader, allowed_keys, kind_of, parse_toml, read_fields, read_text, shipped_text
-from .registry import CONTROLLERS, FAULTS
+from .reader import Reader, allowed_keys, kind_of, parse_toml, read_fields, read_form, read_text, shipped_text
+from .registry import CONTROLLERS, FAULTS, GRAPH_BUILDERS, LEADERS
 from .simulation import SolverOptions
 
 __all__ = [
@@ -93,12 +93,6 @@ class _Reader(Reader):
 
 # ------------------------------------------------------------------------------ sections
 AGENT_KEYS = ("count", "x0", "v0", "a1", "a2", "f", "g", "delta1", "delta2", "parameters")
-LEADERS = {
-    "sinusoid": ("offset", "amplitude", "frequency", "phase"),
-    "constant": ("value",),
-    "polynomial": ("coefficients",),
-    "sum_of_sinusoids": ("offset", "amplitudes", "frequencies", "phases"),
-}
 
 
 def _agents(r: _Reader, raw, allow_python: bool) -> tuple[dict, Agents]:
@@ -211,17 +205,7 @@ def _graph(r: _Reader, raw, n: int) -> tuple[dict, Graph]:
         for extra in ("pinning", "leader"):
             if extra in raw:
                 r.fail(f"graph.{extra}", "not used with graph.builder")
-        builder = r.choice(raw["builder"], "graph.builder", ("chain", "star", "random_tree", "random_digraph"))
-        seed = r.integer(raw.get("seed", 0), "graph.seed", minimum=0)
-        if "extra_edges" in raw and builder != "random_digraph":
-            r.fail("graph.extra_edges", "only used with builder = 'random_digraph'")
-        if builder == "random_digraph":
-            count = r.integer(raw.get("extra_edges", n), "graph.extra_edges", minimum=0)
-            out: dict[str, Any] = {"builder": builder, "seed": seed, "extra_edges": count}
-            return out, Graph.random_digraph(n, extra_edges=count, seed=seed)
-        if builder == "random_tree":
-            return {"builder": builder, "seed": seed}, Graph.random_tree(n, seed=seed)
-        return {"builder": builder}, getattr(Graph, builder)(n)
+        return read_form(r, GRAPH_BUILDERS, raw, "graph", "builder", None, n=n)
     except ValueError as exc:
         if isinstance(exc, ScenarioError):
             raise
@@ -229,44 +213,7 @@ def _graph(r: _Reader, raw, n: int) -> tuple[dict, Graph]:
 
 
 def _leader(r: _Reader, raw) -> tuple[dict, Leader]:
-    kind = raw.get("type", "sinusoid") if isinstance(raw, dict) else None
-    if kind is None:
-        r.fail("leader", f"expected a table, got {kind_of(raw)}")
-    kind = r.choice(kind, "leader.type", tuple(LEADERS))
-    raw = r.table(raw, "leader", ("type", *LEADERS[kind]))
-    if kind == "sinusoid":
-        out: dict[str, Any] = {
-            "type": kind,
-            "offset": r.number(raw.get("offset", 0.0), "leader.offset"),
-            "amplitude": r.number(raw.get("amplitude", 1.0), "leader.amplitude"),
-            "frequency": r.number(raw.get("frequency", 1.0), "leader.frequency", positive=True),
-            "phase": r.number(raw.get("phase", 0.0), "leader.phase"),
-        }
-        return out, Leader.sinusoid(out["offset"], out["amplitude"], out["frequency"], out["phase"])
-    if kind == "constant":
-        if "value" not in raw:
-            r.fail("leader.value", "missing required key")
-        out = {"type": kind, "value": r.number(raw["value"], "leader.value")}
-        return out, Leader.constant(out["value"])
-    if kind == "polynomial":
-        if "coefficients" not in raw:
-            r.fail("leader.coefficients", "missing required key")
-        out = {"type": kind, "coefficients": r.number_list(raw["coefficients"], "leader.coefficients")}
-        return out, Leader.polynomial(out["coefficients"])
-    for key in ("amplitudes", "frequencies"):
-        if key not in raw:
-            r.fail(f"leader.{key}", "missing required key")
-    amps = r.number_list(raw["amplitudes"], "leader.amplitudes")
-    freqs = r.number_list(raw["frequencies"], "leader.frequencies", length=len(amps), positive=True)
-    phases = r.number_list(raw.get("phases", [0.0] * len(amps)), "leader.phases", length=len(amps))
-    out = {
-        "type": kind,
-        "offset": r.number(raw.get("offset", 0.0), "leader.offset"),
-        "amplitudes": amps,
-        "frequencies": freqs,
-        "phases": phases,
-    }
-    return out, Leader.sum_of_sinusoids(amps, freqs, phases, offset=out["offset"])
+    return read_form(r, LEADERS, raw, "leader", "type", "sinusoid")
 
 
 def _fault_table(r: _Reader, raw, path: str, n: int, listed: bool) -> tuple[dict, Actuator, list[int] | None]:
@@ -507,7 +454,14 @@ def template_text() -> str:
         value = default_of(f)
         solver.append(_commented(tomli_w.dumps({f.name: value}).strip(), meta.doc))
     text = text.replace("{fault_doc}", "\n".join(lines)).replace("{controller}", "\n".join(section + [""] + tables))
-    return text.replace("{solver}", "\n".join(solver))
+    text = text.replace("{solver}", "\n".join(solver))
+    for slot, registry in (("{builder_doc}", GRAPH_BUILDERS), ("{leader_doc}", LEADERS)):
+        rows = []
+        for key, spec in registry.items():
+            names = ", ".join(spec.params)
+            rows.append(f"#   {key!r}{f' ({names})' if names else ''}: {spec.doc}")
+        text = text.replace(slot, "\n".join(rows))
+    return text
 
 
 def _commented(line: str, comment: str) -> str:

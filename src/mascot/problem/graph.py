@@ -9,6 +9,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._validation import as_float_array
+from ..params import Param
+from ..registry import GRAPH_BUILDERS, form
 
 __all__ = ["Graph"]
 
@@ -129,16 +131,19 @@ class Graph:
         return cls(a, b)
 
     @classmethod
+    @form(GRAPH_BUILDERS, "chain")
     def chain(cls, n: int) -> Graph:
         """Leader -> 0 -> 1 -> ... -> n-1."""
         return cls.from_edges(n, [(i, i + 1) for i in range(n - 1)], leader=(0,))
 
     @classmethod
+    @form(GRAPH_BUILDERS, "star")
     def star(cls, n: int) -> Graph:
         """Leader -> 0, and every other follower receives from follower 0."""
         return cls.from_edges(n, [(0, i) for i in range(1, n)], leader=(0,))
 
     @classmethod
+    @form(GRAPH_BUILDERS, "random_tree", seed=(Param("integer", nonnegative=True), 0))
     def random_tree(cls, n: int, seed: int | None = None) -> Graph:
         """A random tree rooted at follower 0 (which hears the leader); seeded for repeatability."""
         rng = np.random.default_rng(seed)
@@ -146,6 +151,12 @@ class Graph:
         return cls.from_edges(n, [(p, i + 1) for i, p in enumerate(parents)], leader=(0,))
 
     @classmethod
+    @form(
+        GRAPH_BUILDERS,
+        "random_digraph",
+        extra_edges=Param("integer", nonnegative=True),
+        seed=(Param("integer", nonnegative=True), 0),
+    )
     def random_digraph(cls, n: int, extra_edges: int | None = None, seed: int | None = None) -> Graph:
         """A random directed graph with a spanning tree rooted at the leader; seeded.
 

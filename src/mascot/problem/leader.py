@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._validation import as_float_array
+from ..params import Param
+from ..registry import LEADERS, form
 
 __all__ = ["Leader"]
 
@@ -41,13 +43,12 @@ class Leader:
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
         m = self.amplitudes.size
-        if self.frequencies.size != m or self.phases.size != m:
-            raise ValueError(
-                "frequencies, phases: expected one per amplitude "
-                f"({m}), got {self.frequencies.size} and {self.phases.size}"
-            )
+        for name in ("frequencies", "phases"):
+            if getattr(self, name).size != m:
+                raise ValueError(f"{name}: expected one per amplitude ({m}), got {getattr(self, name).size}")
 
     @classmethod
+    @form(LEADERS, "sinusoid", frequency=Param("number", positive=True))
     def sinusoid(
         cls, offset: float = 0.0, amplitude: float = 1.0, frequency: float = 1.0, phase: float = 0.0
     ) -> Leader:
@@ -55,16 +56,25 @@ class Leader:
         return cls([offset], [amplitude], [frequency], [phase])
 
     @classmethod
+    @form(LEADERS, "constant")
     def constant(cls, value: float) -> Leader:
         """x_d = value."""
         return cls([value])
 
     @classmethod
+    @form(LEADERS, "polynomial", coefficients=Param("numbers"))
     def polynomial(cls, coefficients) -> Leader:
         """x_d = sum_k coefficients[k] t^k."""
         return cls(coefficients)
 
     @classmethod
+    @form(
+        LEADERS,
+        "sum_of_sinusoids",
+        amplitudes=Param("numbers"),
+        frequencies=Param("numbers", positive=True),
+        phases=Param("numbers"),
+    )
     def sum_of_sinusoids(cls, amplitudes, frequencies, phases=None, offset: float = 0.0) -> Leader:
         """x_d = offset + sum_m amplitudes[m] sin(frequencies[m] t + phases[m])."""
         amplitudes = np.atleast_1d(amplitudes)
