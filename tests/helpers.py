@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from mascot.problem.faults import nonlinear_classes
 from mascot.simulation._engine import pack, schedule, signal_names
 from mascot.simulation._plant import plant_kernels
 
@@ -14,6 +15,7 @@ def evaluate(problem, controller, t, y):
         schedule(problem),
         len(controller.pack(problem)),
         controller.nussbaum_functions(),
+        nonlinear_classes(problem.actuators),
     ).rhs
     p = pack(problem, controller)
     names = signal_names(controller)

@@ -150,3 +150,31 @@ def test_a_fault_sweep_key_needs_one_shared_fault():
     problem = builtin_scenario("case1-per-agent-faults").problem
     with pytest.raises(ValueError, match=r"need one fault for every follower"):
         mascot.simulate_batch(problem, mascot.paper_controller(), [{"fault.omega": 1.0}], t1=0.1)
+
+
+def test_a_fault_that_is_not_piecewise_linear_needs_the_filtered_alpha_dot():
+    faults = '[[fault]]\ntype = "smooth_saturation"\nagents = [2]\nu_max = 50.0\n'
+    text = _with_faults(faults)
+    with pytest.raises(ScenarioError, match=r"^smooth.toml: controller.alpha_dot: the exact alpha' of eq. \(39\) is "
+                       r"solved through piecewise-linear faults; follower 3's SmoothSaturation is not one; use "
+                       r"alpha_dot = 'filtered'$"):  # fmt: skip
+        loads_scenario(text, source="smooth.toml")
+    scenario = loads_scenario(text.replace('alpha_dot = "exact"', 'alpha_dot = "filtered"'), source="smooth.toml")
+    kinds = [type(a).__name__ for a in scenario.problem.actuators]
+    assert kinds == ["NoFault", "NoFault", "SmoothSaturation", "NoFault"]
+    result = mascot.simulate(scenario.problem, scenario.controller, t1=1.0, saveat=0.001)
+    assert result.success
+    np.testing.assert_allclose(result.uF[:, 2], 50.0 * np.tanh(result.u[:, 2] / 50.0), rtol=1e-13, atol=1e-13)
+    np.testing.assert_array_equal(result.uF[:, [0, 1, 3]], result.u[:, [0, 1, 3]])
+
+
+def test_a_nonlinear_fault_is_constant_and_stays_out_of_chains():
+    from mascot.problem.faults import SmoothSaturation
+
+    with pytest.raises(ValueError, match=r"^stages\[1\]: a chain composes piecewise-linear faults"):
+        Chain((DeadZone(1.5, 0.3, 0.1), SmoothSaturation(2.0)))
+    with pytest.raises(ValueError, match=r"^u_max: must be > 0"):
+        SmoothSaturation(0.0)
+    with pytest.raises(ValueError, match=r"^onset: a SmoothSaturation has no onset"):
+        SmoothSaturation(2.0, onset=1.0)
+    np.testing.assert_allclose(SmoothSaturation(2.0)([-100.0, 0.0, 1.0]), [-2.0, 0.0, 2.0 * np.tanh(0.5)])

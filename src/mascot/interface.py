@@ -25,7 +25,9 @@ class Plant(NamedTuple):
     weights a_ij); ``pinning``: b_i; ``a1, a2``: the true input gains (for idealised designs such
     as exact alpha-dot only); ``act_breaks, act_slopes, act_offsets``: follower i's piecewise-
     linear actuator uF = slope u + offset on the pieces separated by ``act_breaks[i]`` (padded
-    with +inf where followers have fewer pieces); ``leader``: the packed leader.
+    with +inf where followers have fewer pieces); ``leader``: the packed leader; ``act_code``:
+    -1 for a piecewise-linear actuator, else the code of follower i's nonlinear actuator, whose
+    constant parameters are ``act_params[i]``.
     """
 
     n: Any
@@ -39,6 +41,8 @@ class Plant(NamedTuple):
     act_slopes: np.ndarray
     act_offsets: np.ndarray
     leader: np.ndarray
+    act_code: np.ndarray
+    act_params: np.ndarray
 
 
 class Env(NamedTuple):

@@ -175,6 +175,13 @@ class Scheme1(Controller, key="scheme1", label="Scheme 1 (this paper)"):
         """(m, gains (8 x n), centres, 1/widths^2, theta, tau, mode, Nussbaum code and parameter,
         workspace, ratios, block offsets)."""
         n = problem.n
+        if self.alpha_dot == "exact":
+            for i, actuator in enumerate(problem.actuators):
+                if not actuator.piecewise_linear:
+                    raise ValueError(
+                        f"alpha_dot: the exact alpha' of eq. (39) is solved through piecewise-linear faults; follower "
+                        f"{i + 1}'s {type(actuator).__name__} is not one; use alpha_dot = 'filtered'"
+                    )
         gains = self.gains(n)
         m = self.basis.n_rules
         offsets = self.layout(n).offsets(n)

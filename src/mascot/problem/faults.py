@@ -25,11 +25,13 @@ A new fault is one class, registered by its ``key``::
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from typing import ClassVar
 
 import numpy as np
+from numba import njit
 
 from .._compiled import compose_pieces
 from .._validation import finite_scalar
@@ -44,6 +46,8 @@ __all__ = [
     "LossOfEffectiveness",
     "Bias",
     "Chain",
+    "NonlinearActuator",
+    "SmoothSaturation",
     "pieces_per_agent",
     "schedule_for",
 ]
@@ -63,6 +67,8 @@ class Actuator:
     """
 
     key: ClassVar[str] = ""
+    # False for a fault that is not piecewise linear (``NonlinearActuator``).
+    piecewise_linear: ClassVar[bool] = True
     _formulas: ClassVar[tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = ((), ("1.0",), ("0.0",))
     _positive: ClassVar[tuple[str, ...]] = ()
 
@@ -280,6 +286,10 @@ class Chain(Actuator, key="chain"):
         for k, stage in enumerate(stages):
             if not isinstance(stage, Actuator) or isinstance(stage, Chain):
                 raise TypeError(f"stages[{k}]: expected a fault (not a chain), got {type(stage).__name__}")
+            if not stage.piecewise_linear:
+                raise ValueError(
+                    f"stages[{k}]: a chain composes piecewise-linear faults; {type(stage).__name__} is not"
+                )
         object.__setattr__(self, "stages", stages)
 
     @classmethod
@@ -390,3 +400,75 @@ def schedule_for(actuators: Sequence[Actuator]):
     func = namespace["schedule"]
     func.__mascot_source__ = source  # type: ignore[attr-defined]
     return func
+
+
+class NonlinearActuator(Actuator):
+    """Base of faults that are not piecewise linear: uF = ``compiled(u, p)`` with p the constant
+    parameters in field order. The exact alpha-dot of Scheme 1 needs piecewise-linear pieces and
+    refuses these (use ``alpha_dot="filtered"``); a chain does not take them either. A subclass
+    sets ``compiled`` (a module-level ``numba.njit(cache=True)`` function), ``key`` and
+    ``value(u)`` (the same in NumPy)."""
+
+    piecewise_linear: ClassVar[bool] = False
+    compiled: ClassVar
+
+    def _check(self) -> None:
+        finite_scalar("onset", self.onset)
+        if self.onset != 0.0:
+            raise ValueError(f"onset: a {type(self).__name__} has no onset (got {self.onset})")
+        for name in self._params:
+            value = getattr(self, name)
+            if isinstance(value, Expression):
+                raise ValueError(f"{name}: a {type(self).__name__} takes constant parameters only")
+            finite_scalar(name, value, positive_only=name in self._positive)
+
+    @property
+    def n_pieces(self) -> int:
+        return 1
+
+    @property
+    def time_varying(self) -> bool:
+        return False
+
+    def pieces(self, t: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Not piecewise linear: uF = u as a placeholder (the simulator calls ``compiled``)."""
+        return np.zeros(0), np.ones(1), np.zeros(1)
+
+    def parameters(self) -> np.ndarray:
+        """The constant parameters, in field order, as ``compiled`` reads them."""
+        return np.array([float(getattr(self, name)) for name in self._params])
+
+    def __call__(self, u, t: float = 0.0) -> np.ndarray:
+        return self.value(np.asarray(u, dtype=np.float64))
+
+    def value(self, u: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+
+@njit(cache=True)
+def smooth_saturation(u, p):
+    """u_max tanh(u / u_max) with p = [u_max]."""
+    return p[0] * math.tanh(u / p[0])
+
+
+@dataclass(frozen=True)
+class SmoothSaturation(NonlinearActuator, key="smooth_saturation"):
+    """uF = u_max tanh(u / u_max), u_max > 0: a saturation without corners (not piecewise linear)."""
+
+    u_max: float
+    onset: float = 0.0
+
+    compiled = staticmethod(smooth_saturation)
+    _positive = ("u_max",)
+
+    def __post_init__(self) -> None:
+        self._check()
+
+    def value(self, u: np.ndarray) -> np.ndarray:
+        return self.u_max * np.tanh(u / self.u_max)
+
+
+def nonlinear_classes(actuators: Sequence[Actuator]) -> tuple[type, ...]:
+    """The non-piecewise-linear actuator classes among ``actuators``, by name (for the compiled dispatch)."""
+    found = {type(a) for a in actuators if not a.piecewise_linear}
+    return tuple(sorted(found, key=lambda cls: cls.key))

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..control.base import Controller
 from ..interface import Plant
-from ..problem.faults import pieces_per_agent, schedule_for
+from ..problem.faults import NonlinearActuator, nonlinear_classes, pieces_per_agent, schedule_for
 from ..problem.problem import Problem
 
 PLANT_SIGNALS = ("x", "v", "x_d", "dx", "u", "uF")
@@ -24,6 +24,13 @@ def pack_plant(problem: Problem) -> Plant:
     # A time-varying actuator's schedule rewrites the pieces at every time.
     breaks, slopes, offsets = pieces_per_agent(problem.actuators, 0.0)
     indptr, indices, weights = problem.graph.csr
+    classes = nonlinear_classes(problem.actuators)
+    codes = np.array([classes.index(type(a)) if type(a) in classes else -1 for a in problem.actuators])
+    params = [a.parameters() if isinstance(a, NonlinearActuator) else np.zeros(0) for a in problem.actuators]
+    width = max((p.size for p in params), default=0)
+    act_params = np.zeros((problem.n, max(width, 1)))
+    for i, p in enumerate(params):
+        act_params[i, : p.size] = p
     return Plant(
         np.int64(problem.n),
         indptr,
@@ -36,6 +43,8 @@ def pack_plant(problem: Problem) -> Plant:
         np.ascontiguousarray(slopes, dtype=np.float64),
         np.ascontiguousarray(offsets, dtype=np.float64),
         problem.leader.packed(),
+        codes.astype(np.int64),
+        act_params,
     )
 
 

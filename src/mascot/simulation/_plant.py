@@ -104,7 +104,7 @@ def rhs(t, y, p, dy, sig, counters):
     env = Env(x, v, xdot, gd, lead, nussbaum)
     controller_kernel(t, y[2 * n :], plant, env, q, dy[2 * n :], u, sig[N_PLANT_SIGNALS:], counters)
     for i in range(n):
-        uf = actuator_eval(u[i], plant.act_breaks[i], plant.act_slopes[i], plant.act_offsets[i])
+        uf = UF_LINE
         dy[n + i] = a2[i] * uf + gd[i]
         if write_sig:
             sig[0, i] = x[i]
@@ -139,6 +139,23 @@ def _plant_functions(agents, schedule) -> dict[str, Callable]:
 def _identity(func) -> object:
     """Memo key of a plant function: generated ones by their source, others by identity."""
     return getattr(func, "__mascot_source__", None) or func
+
+
+_PIECEWISE = "actuator_eval(u[i], plant.act_breaks[i], plant.act_slopes[i], plant.act_offsets[i])"
+
+
+def _template(nonlinear: tuple) -> str:
+    """The closed loop; with nonlinear actuators, uF of a follower with ``act_code >= 0`` is theirs."""
+    if not nonlinear:
+        return _TEMPLATE.replace("UF_LINE", _PIECEWISE)
+    line = (
+        f"{_PIECEWISE} if plant.act_code[i] < 0 else nonlinear_actuator(plant.act_code[i], u[i], plant.act_params[i])"
+    )
+    lines = ["@njit(cache=CACHE)", "def nonlinear_actuator(code, u, p):"]
+    for k in range(len(nonlinear) - 1):
+        lines += [f"    if code == {k}:", f"        return actuator_{k}(u, p)"]
+    lines.append(f"    return actuator_{len(nonlinear) - 1}(u, p)")
+    return "\n".join(lines) + "\n" + _TEMPLATE.replace("UF_LINE", line)
 
 
 def _nussbaum_source(classes: tuple) -> str:
@@ -276,7 +293,9 @@ def _inlined(kernel: Callable) -> Callable:
     return numba.njit(inline="always")(getattr(kernel, "py_func", kernel))
 
 
-def _in_memory(funcs: dict[str, Callable], kernel: Callable, n_q: int, nussbaums: tuple) -> PlantKernels:
+def _in_memory(
+    funcs: dict[str, Callable], kernel: Callable, n_q: int, nussbaums: tuple, nonlinear: tuple
+) -> PlantKernels:
     namespace = {
         "np": np,
         "math": math,
@@ -293,26 +312,34 @@ def _in_memory(funcs: dict[str, Callable], kernel: Callable, n_q: int, nussbaums
         "N_PLANT_SIGNALS": len(PLANT_SIGNALS),
         **{name: getattr(_solver, name) for name in _SOLVER_CONSTANTS},
         **{f"nussbaum_{cls.code}": cls.compiled for cls in nussbaums},
+        **{f"actuator_{k}": cls.compiled for k, cls in enumerate(nonlinear)},
     }
     for name in PLANT_NAMES:
         func = funcs[name]
         if not isinstance(func, numba.core.registry.CPUDispatcher):
             func = numba.njit(getattr(func, "py_func", func))
         namespace[f"plant_{name}"] = func
-    text = _nussbaum_source(nussbaums) + _TEMPLATE + "\n\n" + _solver_source() + _batch_source(n_q)
+    text = _nussbaum_source(nussbaums) + _template(nonlinear) + "\n\n" + _solver_source() + _batch_source(n_q)
     exec(compile(text, "<mascot plant>", "exec"), namespace)
     names = ("rhs", "derive", "initial_step", "advance")
     rhs, derive, initial_step, advance = (namespace[k] for k in names)
     return PlantKernels(rhs, derive, initial_step, advance, False, namespace["run_batch"])
 
 
-def _on_disk(sources: list[str], location: tuple[str, str], n_q: int, nussbaums: tuple, places: list) -> PlantKernels:
-    body = "\n\n\n".join(sources) + "\n\n" + _nussbaum_source(nussbaums) + _TEMPLATE + "\n\n" + _solver_source()
+def _on_disk(
+    sources: list[str], location: tuple[str, str], n_q: int, nussbaums: tuple, places: list, nonlinear: tuple
+) -> PlantKernels:
+    body = "\n\n\n".join(sources) + "\n\n" + _nussbaum_source(nussbaums) + _template(nonlinear) + "\n\n"
+    body += _solver_source()
     body += _batch_source(n_q)
     imports = "\n".join(
         f"from {module} import {name} as nussbaum_{cls.code}"
         for cls, (module, name) in zip(nussbaums, places, strict=True)
     )
+    for k, cls in enumerate(nonlinear):
+        place = _kernel_location(cls.compiled)  # importable: checked by plant_kernels
+        assert place is not None
+        imports += f"\nfrom {place[0]} import {place[1]} as actuator_{k}"
     header = _HEADER.format(
         constants=", ".join(_SOLVER_CONSTANTS),
         kernel_module=location[0],
@@ -331,6 +358,7 @@ def _on_disk(sources: list[str], location: tuple[str, str], n_q: int, nussbaums:
     digest.update(text.encode())
     # numba's cache does not see changes in imported code, so their sources enter the name.
     modules = {_compiled, _monitor, _solver, sys.modules[location[0]], *(sys.modules[m] for m, _ in places)}
+    modules |= {sys.modules[cls.__module__] for cls in nonlinear}
     modules.add(sys.modules["mascot.interface"])
     for module in sorted(modules, key=lambda m: m.__name__):
         digest.update(Path(str(module.__file__)).read_bytes())
@@ -355,17 +383,23 @@ def _on_disk(sources: list[str], location: tuple[str, str], n_q: int, nussbaums:
 
 
 def plant_kernels(
-    agents, kernel: Callable, schedule: Callable | None = None, n_q: int = 1, nussbaums: tuple = ()
+    agents,
+    kernel: Callable,
+    schedule: Callable | None = None,
+    n_q: int = 1,
+    nussbaums: tuple = (),
+    nonlinear: tuple = (),
 ) -> PlantKernels:
     """The compiled functions for the plant functions, fault schedule and controller kernel.
 
     Memoised per process; ``schedule`` is ``schedule_for(actuators)`` (None for constant ones),
     ``n_q`` the length of the controller's packed parameters (for ``run_batch``) and
-    ``nussbaums`` the Nussbaum classes the controllers hold (``env.nussbaum`` dispatches over them).
+    ``nussbaums`` the Nussbaum classes the controllers hold (``env.nussbaum`` dispatches over them),
+    ``nonlinear`` the actuator classes that are not piecewise linear (``plant.act_code`` indexes them).
     """
     nussbaums = tuple(sorted(set(nussbaums), key=lambda cls: cls.code))
     funcs = _plant_functions(agents, schedule)
-    key = (*(_identity(funcs[name]) for name in PLANT_NAMES), kernel, n_q, nussbaums)
+    key = (*(_identity(funcs[name]) for name in PLANT_NAMES), kernel, n_q, nussbaums, tuple(nonlinear))
     with _LOCK:
         if key in _LOADED:
             return _LOADED[key]
@@ -375,12 +409,13 @@ def plant_kernels(
         kernels = None
         portable = [s for s in sources if s is not None]
         found = [place for place in places if place is not None]
-        if location is not None and len(portable) == len(sources) and len(found) == len(places):
+        importable = all(_kernel_location(cls.compiled) is not None for cls in nonlinear)
+        if location is not None and len(portable) == len(sources) and len(found) == len(places) and importable:
             try:
-                kernels = _on_disk(portable, location, n_q, nussbaums, found)
+                kernels = _on_disk(portable, location, n_q, nussbaums, found, tuple(nonlinear))
             except OSError:
                 kernels = None  # an unwritable cache folder: compile in memory instead
         if kernels is None:
-            kernels = _in_memory(funcs, kernel, n_q, nussbaums)
+            kernels = _in_memory(funcs, kernel, n_q, nussbaums, tuple(nonlinear))
         _LOADED[key] = kernels
         return kernels

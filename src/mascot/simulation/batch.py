@@ -16,6 +16,7 @@ import numpy as np
 from ..analysis.metrics import tracking_metrics
 from ..control.base import Controller
 from ..interface import Plant
+from ..problem.faults import nonlinear_classes
 from ..problem.problem import Problem
 from . import _solver
 from ._engine import schedule
@@ -165,6 +166,7 @@ def simulate_batch(
                 schedule(problem),
                 len(controller.pack(problem)),
                 nussbaums,
+                nonlinear_classes(problem.actuators),
             )
         runs = [start_run(prob, ctrl, kernels, grid, t0, t1) for prob, ctrl in pairs]
         plant = Plant(*_stack([r.p[0] for r in runs], "plant"))

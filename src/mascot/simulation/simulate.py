@@ -11,6 +11,7 @@ import numpy as np
 from .._validation import MAX_OUTPUT_TIMES, choice, finite_scalar
 from ..control.base import Controller
 from ..params import param
+from ..problem.faults import nonlinear_classes
 from ..problem.problem import Problem
 from . import _solver
 from ._engine import initial_state, pack, schedule, signal_names, start_filters
@@ -178,6 +179,7 @@ def simulate(
         schedule(problem),
         len(p[1]),
         controller.nussbaum_functions(),
+        nonlinear_classes(problem.actuators),
     )
     try:
         run = start_run(problem, controller, kernels, grid, t0, t1, p)
