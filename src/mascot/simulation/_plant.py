@@ -107,13 +107,13 @@ def rhs(t, y, p, dy, sig, counters):
         uf = UF_LINE
         dy[n + i] = a2[i] * uf + gd[i]
         if write_sig:
+            # The rows of PLANT_SIGNALS, in its order; the controller's follow (sig[N_PLANT_SIGNALS:]).
             sig[0, i] = x[i]
             sig[1, i] = v[i]
             sig[2, i] = xd
             sig[3, i] = x[i] - xd
             sig[4, i] = u[i]
             sig[5, i] = uf
-            # Rows in the order of PLANT_SIGNALS (N_PLANT_SIGNALS of them).
 
 
 @njit(cache=CACHE)
