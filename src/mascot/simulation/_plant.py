@@ -348,7 +348,8 @@ def _on_disk(
     )
     # The kernel is inlined into rhs (numba IR), so env.nussbaum is a direct call and rhs stays
     # cacheable; a parallel kernel cannot be inlined into the serial rhs, and passing the
-    # dispatch to it embeds an address, so its module is compiled in memory every process.
+    # dispatch to it embeds an address, so its module is compiled in memory every process
+    # (about 20 s for Scheme 1; numba's parfor lowering fails on a parallel rhs that inlines it).
     inline = not getattr(kernel_dispatcher(location), "targetoptions", {}).get("parallel", False)
     kernel_line = (
         'controller_kernel = njit(inline="always")(_kernel.py_func)\n' if inline else "controller_kernel = _kernel\n"
@@ -379,7 +380,8 @@ def _on_disk(
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module
         spec.loader.exec_module(module)
-    return PlantKernels(module.rhs, module.derive, module.initial_step, module.advance, True, module.run_batch)
+    # The module of a parallel kernel is written but compiled in memory (CACHE = False above).
+    return PlantKernels(module.rhs, module.derive, module.initial_step, module.advance, inline, module.run_batch)
 
 
 def plant_kernels(
