@@ -131,7 +131,7 @@ def paper_figures(
         if fmt not in ("png", "pdf", "svg"):
             raise ValueError(f"formats: unknown figure format {fmt!r}; choose png, pdf or svg")
     paths = []
-    status = "" if result.success else f" [stopped: {result.status} at t = {result.t[-1]:.3g} s]"
+    status = "" if result.success else f"\n[stopped: {result.status} at t = {result.t[-1]:.3g} s]"
     for k, (name, _, title) in enumerate(PAPER_FIGURES):
         if name not in result.signals:
             continue  # a controller without this signal (Scheme 2 has no weight vectors)
