@@ -161,3 +161,24 @@ def test_user_defined_heterogeneous_problem_on_a_star():
     problem = mascot.Problem(agents, mascot.Graph.star(3), mascot.Leader.constant(0.5), name="star")
     r = mascot.simulate(problem, mascot.paper_controller(), t1=10.0)
     assert r.success and np.abs(r.dx[-1]).max() < 0.05
+
+
+def test_dop853_coefficients_are_scipys():
+    """mascot keeps its own copy of DOP853's tableau and interpolant: the same numbers as SciPy's."""
+    from scipy.integrate._ivp import dop853_coefficients as scipy_dop853
+
+    from mascot.simulation import _dop853
+
+    s = scipy_dop853.N_STAGES
+    pairs = [
+        (_dop853.A, scipy_dop853.A[:s, :s]),
+        (_dop853.B, scipy_dop853.B),
+        (_dop853.C, scipy_dop853.C[:s]),
+        (_dop853.E3, scipy_dop853.E3),
+        (_dop853.E5, scipy_dop853.E5),
+        (_dop853.A_EXTRA, scipy_dop853.A[s + 1 :]),
+        (_dop853.C_EXTRA, scipy_dop853.C[s + 1 :]),
+        (_dop853.D, scipy_dop853.D),
+    ]
+    for ours, theirs in pairs:
+        np.testing.assert_array_equal(ours, theirs)
