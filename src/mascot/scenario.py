@@ -26,6 +26,7 @@ from .problem.faults import Actuator, Chain
 from .reader import Reader, allowed_keys, kind_of, parse_toml, read_fields, read_form, read_text, shipped_text
 from .registry import CONTROLLERS, FAULTS, GRAPH_BUILDERS, LEADERS
 from .simulation import SolverOptions
+from .simulation.simulate import DEFAULT_SAVEAT
 
 __all__ = [
     "Scenario",
@@ -321,7 +322,7 @@ def _simulation(r: _Reader, raw) -> dict:
     t1 = r.number(raw.get("t1", 30.0), "simulation.t1")
     if t1 <= t0:
         r.fail("simulation.t1", f"must be greater than simulation.t0 = {t0:g}, got {t1:g}")
-    saveat = r.number(raw.get("saveat", 0.01), "simulation.saveat", positive=True)
+    saveat = r.number(raw.get("saveat", DEFAULT_SAVEAT), "simulation.saveat", positive=True)
     if saveat > t1 - t0:
         r.fail("simulation.saveat", f"must not exceed the horizon t1 - t0 = {t1 - t0:g}")
     check_output_times(r, "simulation.saveat", t1 - t0, saveat)

@@ -43,6 +43,8 @@ NON_FINITE = 7
 EXTREMA_SIGNALS = ("dx", "u", "uF")
 # Entries of the watch tuple that every run of a batch shares (the signal rows it reads).
 SHARED_WATCH = (1, 5, 8)
+# The output step of ``simulate`` and of scenario files when none is given (s).
+DEFAULT_SAVEAT = 0.01
 # A run whose smallest alpha-dot denominator fell below this passed near a singular point.
 NEAR_SINGULAR_DENOMINATOR = 0.1
 
@@ -92,7 +94,7 @@ class SolverOptions:
 
 def _grid(t0: float, t1: float, saveat, max_output_times: int = MAX_OUTPUT_TIMES) -> np.ndarray:
     if saveat is None:
-        saveat = 0.01
+        saveat = DEFAULT_SAVEAT
     if not np.isfinite(t1 - t0):
         raise ValueError(f"t1: the horizon t1 - t0 = {t1 - t0} is not finite")
     if np.ndim(saveat) == 0:
