@@ -94,16 +94,9 @@ def _cyrk(problem, controller, t1, result):
     import numba
     from CyRK import nbsolve_ivp
 
-    from mascot.simulation._engine import initial_state, pack, schedule
-    from mascot.simulation._plant import plant_kernels
+    from mascot.simulation._engine import initial_state, kernels_for, pack
 
-    rhs = plant_kernels(
-        problem.agents,
-        type(controller).kernel,
-        schedule(problem),
-        len(controller.pack(problem)),
-        controller.nussbaum_functions(),
-    ).rhs
+    rhs = kernels_for(problem, controller).rhs
     p = pack(problem, controller)
     y0 = initial_state(problem, controller)
 

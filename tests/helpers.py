@@ -2,21 +2,12 @@
 
 import numpy as np
 
-from mascot.problem.faults import nonlinear_classes
-from mascot.simulation._engine import pack, schedule, signal_names
-from mascot.simulation._plant import plant_kernels
+from mascot.simulation._engine import kernels_for, pack, signal_names
 
 
 def evaluate(problem, controller, t, y):
     """(dy, signals dict) of the compiled closed loop at one (t, y)."""
-    rhs = plant_kernels(
-        problem.agents,
-        type(controller).kernel,
-        schedule(problem),
-        len(controller.pack(problem)),
-        controller.nussbaum_functions(),
-        nonlinear_classes(problem.actuators),
-    ).rhs
+    rhs = kernels_for(problem, controller).rhs
     p = pack(problem, controller)
     names = signal_names(controller)
     dy = np.empty_like(y)

@@ -12,8 +12,7 @@ from hypothesis import strategies as st
 import mascot
 from mascot._compiled import fast_tanh
 from mascot.cases.paper import case1_delta1, case1_delta2, case1_f, case1_g
-from mascot.simulation._engine import initial_state, pack
-from mascot.simulation._plant import plant_kernels
+from mascot.simulation._engine import initial_state, kernels_for, pack
 
 
 def tree_problem(n: int, seed: int = 0) -> mascot.Problem:
@@ -44,9 +43,7 @@ def test_fast_tanh_matches_libm(x):
 def test_geometric_softmax_matches_the_plain_one():
     """Evenly spaced centres take two exp calls per agent; the plain softmax gives the same rhs."""
     problem, controller = mascot.case1(), mascot.paper_controller()
-    kernels = plant_kernels(
-        problem.agents, type(controller).kernel, None, len(controller.pack(problem)), controller.nussbaum_functions()
-    )
+    kernels = kernels_for(problem, controller)
     plant, q, work = pack(problem, controller)
     assert np.all(q[-2] > 0)  # the paper's basis: equal widths, centres 1 apart
     rng = np.random.default_rng(3)

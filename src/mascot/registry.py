@@ -62,15 +62,6 @@ class Registry:
     def __len__(self) -> int:
         return len(self._members)
 
-    def decorator(self, key: str) -> Callable:
-        """``@REGISTRY.decorator("key")``: register a function (leaders, graph builders)."""
-
-        def register(func):
-            self.add(key, func)
-            return func
-
-        return register
-
 
 class Form:
     """A constructor registered by key: its keyword arguments (from its signature) and how a file

@@ -53,6 +53,24 @@ def schedule(problem: Problem):
     return schedule_for(problem.actuators)
 
 
+def kernels_for(problem: Problem, controller: Controller, *, kernel=None, n_q: int | None = None, nussbaums=None):
+    """The compiled functions of a (problem, controller) pair (``_plant.plant_kernels``).
+
+    ``kernel`` defaults to the controller's serial kernel, ``n_q`` to the length of its packed
+    parameters, ``nussbaums`` to the Nussbaum classes it holds (a batch passes those of every run).
+    """
+    from ._plant import plant_kernels
+
+    return plant_kernels(
+        problem.agents,
+        type(controller).kernel if kernel is None else kernel,
+        schedule_for(problem.actuators),
+        len(controller.pack(problem)) if n_q is None else n_q,
+        controller.nussbaum_functions() if nussbaums is None else nussbaums,
+        nonlinear_classes(problem.actuators),
+    )
+
+
 def pack(problem: Problem, controller: Controller) -> tuple:
     """(plant, controller parameters, workspace): what the compiled ``rhs`` reads."""
     return (pack_plant(problem), controller.pack(problem), np.zeros((WORK_ROWS, max(problem.n, 3))))

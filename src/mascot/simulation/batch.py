@@ -16,11 +16,9 @@ import numpy as np
 from ..analysis.metrics import tracking_metrics
 from ..control.base import Controller
 from ..interface import Plant
-from ..problem.faults import nonlinear_classes
 from ..problem.problem import Problem
 from . import _solver
-from ._engine import schedule
-from ._plant import plant_kernels
+from ._engine import kernels_for, schedule
 from .result import SimulationResult
 from .simulate import NON_FINITE, SHARED_WATCH, SolverOptions, _grid, _Run, check_call, finish_run, start_run
 
@@ -153,21 +151,12 @@ def simulate_batch(
     for first in range(0, len(variations), chunk_size):
         chunk = variations[first : first + chunk_size]
         pairs = [apply_variation(problem, controller, v) for v in chunk]
-        if kernels is None:
-            # The compiled Nussbaum dispatch covers every function any run holds.
-            all_pairs = [apply_variation(problem, controller, v) for v in variations] if first == 0 else pairs
-            nussbaums = tuple({cls for _, ctrl in all_pairs for cls in ctrl.nussbaum_functions()})
         for variation, (prob, _) in zip(chunk, pairs, strict=True):
             check_same_structure(problem, prob, variation)
         if kernels is None:
-            kernels = plant_kernels(
-                problem.agents,
-                type(controller).kernel,
-                schedule(problem),
-                len(controller.pack(problem)),
-                nussbaums,
-                nonlinear_classes(problem.actuators),
-            )
+            # The compiled Nussbaum dispatch covers every function any run of the batch holds.
+            held = {cls for v in variations for cls in apply_variation(problem, controller, v)[1].nussbaum_functions()}
+            kernels = kernels_for(problem, controller, nussbaums=tuple(held))
         runs = [start_run(prob, ctrl, kernels, grid, t0, t1) for prob, ctrl in pairs]
         plant = Plant(*_stack([r.p[0] for r in runs], "plant"))
         q = _stack([r.p[1] for r in runs], "controller")

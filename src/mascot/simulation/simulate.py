@@ -11,10 +11,9 @@ import numpy as np
 from .._validation import MAX_OUTPUT_TIMES, choice, finite_scalar
 from ..control.base import Controller
 from ..params import param
-from ..problem.faults import nonlinear_classes
 from ..problem.problem import Problem
 from . import _solver
-from ._engine import initial_state, pack, schedule, signal_names, start_filters
+from ._engine import initial_state, kernels_for, pack, signal_names, start_filters
 from ._monitor import (
     CP_NEW,
     CP_OLD,
@@ -31,7 +30,6 @@ from ._monitor import (
     INFO_SIZE,
     INTEGRAL_ROWS,
 )
-from ._plant import plant_kernels
 from ._solver import METHODS
 from .result import Extrema, SimulationError, SimulationResult, Verification
 
@@ -175,14 +173,7 @@ def simulate(
 
     start = time.perf_counter()
     p = pack(problem, controller)
-    kernels = plant_kernels(
-        problem.agents,
-        _kernel_for(controller, problem.n, solver),
-        schedule(problem),
-        len(p[1]),
-        controller.nussbaum_functions(),
-        nonlinear_classes(problem.actuators),
-    )
+    kernels = kernels_for(problem, controller, kernel=_kernel_for(controller, problem.n, solver), n_q=len(p[1]))
     try:
         run = start_run(problem, controller, kernels, grid, t0, t1, p)
     except numba.core.errors.NumbaError as exc:
