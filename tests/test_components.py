@@ -71,11 +71,11 @@ def surface_kernel(t, yc, plant, env, q, dyc, u, sig, counters):
     lam, c, code, parameter = q
     lead = env.lead
     for i in range(plant.n):
-        z1 = plant.pinning[i] * (env.x[i] - lead[0])
-        z1dot = plant.pinning[i] * (env.xdot[i] - lead[1])
+        z1 = plant.pinning[i] * (env.x[i] - lead[0, i])
+        z1dot = plant.pinning[i] * (env.xdot[i] - lead[1, i])
         for e in range(plant.indptr[i], plant.indptr[i + 1]):
             j = plant.indices[e]
-            z1 += plant.weights[e] * (env.x[i] - env.x[j])
+            z1 += plant.weights[e] * (env.x[i] - env.x_nb[e])
             z1dot += plant.weights[e] * (env.xdot[i] - env.xdot[j])
         s = z1dot + lam[i] * z1
         n_k, _ = env.nussbaum(code, parameter, yc[i])

@@ -101,10 +101,10 @@ def _pd_kernel(t, yc, plant, env, q, dyc, u, sig, counters):
     x, v, lead = env.x, env.v, env.lead
     kp, kd = q
     for i in range(n):
-        z = pin[i] * (x[i] - lead[0])
+        z = pin[i] * (x[i] - lead[0, i])
         for e in range(indptr[i], indptr[i + 1]):
-            z += weights[e] * (x[i] - x[indices[e]])
-        u[i] = -(kp * z + kd * (v[i] - lead[1] / a1[i])) / a2[i]
+            z += weights[e] * (x[i] - env.x_nb[e])
+        u[i] = -(kp * z + kd * (v[i] - lead[1, i] / a1[i])) / a2[i]
         if sig.shape[0] > 0:
             sig[0, i] = z
 

@@ -46,12 +46,19 @@ class Plant(NamedTuple):
 
 
 class Env(NamedTuple):
-    """What the simulator computes at time t before calling the kernel.
+    """What each follower knows at time t when the kernel is called.
 
-    ``x, v``: positions and velocities; ``xdot``: x' (known without u); ``gd``: g + delta2;
-    ``lead``: [x_d, x_d', x_d'']; ``nussbaum``: the compiled ``nussbaum(code, parameter, kappa)
-    -> (N, N')`` of the Nussbaum functions the controller holds (``Nussbaum.code`` and
-    ``Nussbaum.parameter`` in the packed parameters select one).
+    ``x, v``: each follower's own position and velocity (as measured, in a sampled-data run);
+    ``xdot``: x' (known without u); ``gd``: g + delta2 (both zero in a sampled-data run, where no
+    sensor gives them); ``lead``: shape (3, n), column i is [x_d, x_d', x_d''] as follower i has
+    it; ``nussbaum``: the compiled ``nussbaum(code, parameter, kappa) -> (N, N')`` of the Nussbaum
+    functions the controller holds (``Nussbaum.code`` and ``Nussbaum.parameter`` in the packed
+    parameters select one); ``x_nb, v_nb``: per graph edge e (CSR order: follower i receives from
+    ``plant.indices[e]``), the neighbour's position and velocity as follower i has received it.
+
+    A kernel reads its neighbours through ``x_nb``/``v_nb`` and the leader through ``lead``, so
+    that a network (delay, loss, event-triggered messages) can sit between the agents; in a
+    continuous run they are exact copies.
     """
 
     x: np.ndarray
@@ -60,6 +67,8 @@ class Env(NamedTuple):
     gd: np.ndarray
     lead: np.ndarray
     nussbaum: Any
+    x_nb: np.ndarray
+    v_nb: np.ndarray
 
 
 class Signal(NamedTuple):

@@ -14,8 +14,12 @@ kernel::
 - ``t``: time; ``yc``: the controller's states (``layout``); ``dyc``: write their derivatives.
 - ``plant``: a ``mascot.interface.Plant`` (graph in CSR form, true gains, each follower's
   actuator pieces, leader), read by attribute: ``plant.indptr``, ``plant.pinning``.
-- ``env``: a ``mascot.interface.Env``: ``env.x``, ``env.v``, ``env.xdot`` (x' known without u),
-  ``env.gd`` (g + delta2), ``env.lead`` ([x_d, x_d', x_d'']) and ``env.nussbaum(code, c, k)``.
+- ``env``: a ``mascot.interface.Env``: each follower's own ``env.x``, ``env.v``, ``env.xdot``
+  (x' known without u) and ``env.gd`` (g + delta2); ``env.lead[:, i]`` ([x_d, x_d', x_d''] as
+  follower i has it); ``env.x_nb[e]``, ``env.v_nb[e]`` (neighbour ``plant.indices[e]`` as
+  follower i has received it, for e in ``plant.indptr[i] : plant.indptr[i + 1]``) and
+  ``env.nussbaum(code, c, k)``. Reading neighbours and the leader only through these lets
+  ``simulate(..., implementation=...)`` put a sampled network between the agents.
 - ``q``: the tuple returned by ``pack``; ``u``: write every agent's commanded input here.
 - ``sig``: shape (len(signals), n) or (0, 0); when it has rows, write every signal (row numbers
   from ``signal_rows``, never typed by hand).

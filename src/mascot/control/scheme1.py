@@ -259,9 +259,7 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
     lead = env.lead
     nussbaum = env.nussbaum
     m, gains, centres, inv_var, theta, tau, mode, nuss_code, nuss_c, work, geometric, blocks = q
-    xd = lead[0]
-    xd1 = lead[1]
-    xd2 = lead[2]
+    x_nb = env.x_nb
     m1 = m + 1
     # Block offsets from the layout: kappa1, kappa2, W1, W2 (, alpha_f).
     k1 = yc[blocks[0] : blocks[0] + n]
@@ -289,6 +287,9 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
         eps2 = gains[7, i]
         xi = x[i]
         vi = v[i]
+        xd = lead[0, i]
+        xd1 = lead[1, i]
+        xd2 = lead[2, i]
         # Consensus error (12), its time derivative, and the sums of the fuzzy inputs
         # X = [x_i, v_i, x_j (j in N_i), x_d]: the basis needs only count, sum and sum of squares.
         z1 = pin[i] * (xi - xd)
@@ -302,7 +303,7 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
         for e in range(indptr[i], indptr[i + 1]):
             j = indices[e]
             w = weights[e]
-            xj = x[j]
+            xj = x_nb[e]
             z1 += w * (xi - xj)
             z1dot += w * (xdot[i] - xdot[j])
             s_sum += xj

@@ -178,7 +178,6 @@ def scheme2_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
     """Reconstructed Scheme 2 for every agent (see ``control/base.py`` for the signature)."""
     n = plant.n
     indptr = plant.indptr
-    indices = plant.indices
     weights = plant.weights
     pin = plant.pinning
     x = env.x
@@ -186,8 +185,7 @@ def scheme2_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
     lead = env.lead
     nussbaum = env.nussbaum
     gains, centres, inv_var, nuss_code, nuss_c = q
-    xd = lead[0]
-    xd1 = lead[1]
+    x_nb = env.x_nb
     write_sig = sig.shape[0] > 0
     for i in range(n):
         c1 = gains[0, i]
@@ -203,12 +201,14 @@ def scheme2_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
         varpi = yc[2 * n + i]
         theta = yc[3 * n + i]
         xi = x[i]
+        xd = lead[0, i]
+        xd1 = lead[1, i]
         z1 = pin[i] * (xi - xd)
         s_sum = xi + xd + xd1
         s_sq = xi * xi + xd * xd + xd1 * xd1
         count = 3.0
         for e in range(indptr[i], indptr[i + 1]):
-            xj = x[indices[e]]
+            xj = x_nb[e]
             z1 += weights[e] * (xi - xj)
             s_sum += xj
             s_sq += xj * xj

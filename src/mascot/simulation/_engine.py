@@ -15,8 +15,9 @@ from ..problem.faults import NonlinearActuator, nonlinear_classes, pieces_per_ag
 from ..problem.problem import Problem
 
 PLANT_SIGNALS = ("x", "v", "x_d", "dx", "u", "uF")
-# Scratch rows of the plant layer: f, g, delta1, delta2, x', g + delta2, u, leader.
-WORK_ROWS = 8
+# Scratch rows of the plant layer: f, g, delta1, delta2, x', g + delta2, u, leader (3 rows), and
+# per edge the neighbours' x and v.
+WORK_ROWS = 12
 
 
 def pack_plant(problem: Problem) -> Plant:
@@ -73,7 +74,7 @@ def kernels_for(problem: Problem, controller: Controller, *, kernel=None, n_q: i
 
 def pack(problem: Problem, controller: Controller) -> tuple:
     """(plant, controller parameters, workspace): what the compiled ``rhs`` reads."""
-    return (pack_plant(problem), controller.pack(problem), np.zeros((WORK_ROWS, max(problem.n, 3))))
+    return (pack_plant(problem), controller.pack(problem), np.zeros((WORK_ROWS, max(problem.n, problem.graph.csr[1].size, 1))))
 
 
 def initial_state(problem: Problem, controller: Controller) -> np.ndarray:

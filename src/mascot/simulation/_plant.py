@@ -86,22 +86,28 @@ def rhs(t, y, p, dy, sig, counters):
     xdot = work[4, :n]
     gd = work[5, :n]
     u = work[6, :n]
-    lead = work[7, :3]
+    lead = work[7:10, :n]
+    x_nb = work[10, : plant.indices.size]
+    v_nb = work[11, : plant.indices.size]
     fx[:] = plant_f(x, v)
     gx[:] = plant_g(x, v)
     d1x[:] = plant_delta1(t)
     d2x[:] = plant_delta2(t)
     xd, xd1, xd2 = leader_eval(t, plant.leader)
-    lead[0] = xd
-    lead[1] = xd1
-    lead[2] = xd2
+    for i in range(n):
+        lead[0, i] = xd
+        lead[1, i] = xd1
+        lead[2, i] = xd2
+    for e in range(plant.indices.size):
+        x_nb[e] = x[plant.indices[e]]
+        v_nb[e] = v[plant.indices[e]]
     for i in range(n):
         xdot[i] = a1[i] * v[i] + fx[i] + d1x[i]
         gd[i] = gx[i] + d2x[i]
         dy[i] = xdot[i]
     counters[0] += 1.0
     write_sig = sig.shape[0] > 0
-    env = Env(x, v, xdot, gd, lead, nussbaum)
+    env = Env(x, v, xdot, gd, lead, nussbaum, x_nb, v_nb)
     controller_kernel(t, y[2 * n :], plant, env, q, dy[2 * n :], u, sig[N_PLANT_SIGNALS:], counters)
     for i in range(n):
         uf = UF_LINE
