@@ -105,6 +105,20 @@ class Controller:
         """The parameters the kernel reads, as a tuple of arrays and scalars."""
         raise NotImplementedError
 
+    def for_sample_period(self, period: float) -> Controller:
+        """This controller as it runs at sample period ``period`` (0: the continuous loop).
+
+        Raise ``ValueError`` naming the field when a setting needs what no sampled controller
+        has (Scheme 1's exact alpha-dot); return a configured copy when a setting depends on
+        the period. The default: the controller itself.
+        """
+        return self
+
+    def sample_update_blocks(self) -> tuple[str, ...]:
+        """State blocks a sampled controller updates only at the samples, by forward Euler,
+        whatever the discretisation (Scheme 1's alpha_{k-1} of alpha_dot = "difference")."""
+        return ()
+
     def nussbaum_functions(self) -> tuple[type, ...]:
         """The Nussbaum classes this controller evaluates (its fields that are Nussbaum functions)."""
         from .nussbaum import Nussbaum

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import types
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
 import numpy as np
@@ -21,7 +21,7 @@ from .nussbaum import KappaSquaredCos, Nussbaum
 
 __all__ = ["Scheme1", "ALPHA_DOT_MODES", "scheme1_kernel", "scheme1_kernel_parallel"]
 
-ALPHA_DOT_MODES = ("exact", "filtered")
+ALPHA_DOT_MODES = ("exact", "filtered", "difference")
 MODE_EXACT = 0
 MODE_FILTERED = 1
 GAIN_ROWS = ("rho1", "rho2", "gamma1", "gamma2", "eta1", "eta2", "eps1", "eps2")
@@ -82,12 +82,13 @@ class Scheme1(Controller, key="scheme1", label="Scheme 1 (this paper)"):
         Initial Nussbaum arguments.
     w1_0, w2_0 : float or array_like, shape (M+1,) or (n, M+1)
         Initial weight estimates (a scalar fills every entry).
-    alpha_dot : {"exact", "filtered"}
+    alpha_dot : {"exact", "filtered", "difference"}
         How alpha' is obtained: ``exact`` is the total time derivative along the closed loop (an
         idealisation only a simulation has; it reproduces the paper); ``filtered`` is a
-        first-order filter tau alpha_f' = alpha - alpha_f with alpha' = (alpha - alpha_f) / tau.
+        first-order filter tau alpha_f' = alpha - alpha_f with alpha' = (alpha - alpha_f) / tau;
+        ``difference`` (a sampled controller only) is (alpha_k - alpha_{k-1}) / T.
     tau : float, > 0
-        Filter time constant of ``alpha_dot="filtered"``.
+        Filter time constant of ``alpha_dot="filtered"`` (set to T by ``difference``).
     name : str
         Label used in results and figures.
     """
@@ -155,21 +156,45 @@ class Scheme1(Controller, key="scheme1", label="Scheme 1 (this paper)"):
         """[kappa1, kappa2, W1 (M+1 per agent), W2 (M+1 per agent) (, alpha_f)]."""
         m1 = self.basis.n_rules + 1
         blocks = [("kappa1", 1), ("kappa2", 1), ("W1", m1), ("W2", m1)]
-        return StateLayout(*blocks, *([("alpha_f", 1)] if self.alpha_dot == "filtered" else []))
+        return StateLayout(*blocks, *([("alpha_f", 1)] if self.alpha_dot != "exact" else []))
 
     def initial_state(self, n: int) -> np.ndarray:
         """kappa1_0, kappa2_0, w1_0, w2_0 (and alpha_f, set from alpha by ``initial_copies``)."""
         k1, k2, w1, w2 = self.initial_adaptive_state(n)
         parts = [k1, k2, w1.ravel(), w2.ravel()]
-        if self.alpha_dot == "filtered":
+        if self.alpha_dot != "exact":
             parts.append(np.zeros(n))
         return np.concatenate(parts)
 
     def initial_copies(self, n: int) -> dict[int, str]:
-        """alpha_f(0) = alpha(0) in filtered mode."""
-        if self.alpha_dot != "filtered":
+        """alpha_f(0) = alpha(0) (alpha_{-1} = alpha_0) when alpha' is not exact."""
+        if self.alpha_dot == "exact":
             return {}
         return {self.layout(n).offset("alpha_f", n): "alpha"}
+
+    def for_sample_period(self, period: float) -> Scheme1:
+        """Refuse the exact alpha' with T > 0 (it needs v' of the agent and its neighbours, which no
+        sensor gives) and ``difference`` with T = 0; ``difference`` is the filter of time constant T
+        under forward Euler."""
+        if period == 0:
+            if self.alpha_dot == "difference":
+                raise ValueError(
+                    "controller.alpha_dot: 'difference' is (alpha_k - alpha_(k-1)) / T of a sampled controller; "
+                    "give implementation.sample_period > 0, or choose 'exact' or 'filtered'"
+                )
+            return self
+        if self.alpha_dot == "exact":
+            raise ValueError(
+                "controller.alpha_dot: 'exact' differentiates along the true closed loop, which a sampled "
+                "controller cannot; choose 'filtered' or 'difference'"
+            )
+        if self.alpha_dot == "difference":
+            return replace(self, tau=float(period))
+        return self
+
+    def sample_update_blocks(self) -> tuple[str, ...]:
+        """alpha_{k-1} of ``difference``: alpha_f <- alpha_f + T (alpha_k - alpha_f) / T = alpha_k."""
+        return ("alpha_f",) if self.alpha_dot == "difference" else ()
 
     def pack(self, problem) -> tuple:
         """(m, gains (8 x n), centres, 1/widths^2, theta, tau, mode, Nussbaum code and parameter,

@@ -4,8 +4,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .implementation import SampledData
 
 __all__ = ["SimulationResult", "SimulationError", "SIGNAL_UNITS", "Extrema", "Verification"]
 
@@ -18,13 +22,18 @@ PLANT_SIGNAL_UNITS = {
     "u": ("control input u_i", ""),
     "uF": ("actuator output uF_i", ""),
 }
+# Signals of a sampled-data run (the values held since the last sample).
+SAMPLED_SIGNAL_UNITS = {
+    "x_measured": ("measured position of follower i", ""),
+    "v_measured": ("measured velocity of follower i", "1/s"),
+}
 
 
 def signal_units() -> dict[str, tuple[str, str]]:
     """{signal: (label, unit)} of the plant and of every registered controller."""
     from ..registry import CONTROLLERS
 
-    out = dict(PLANT_SIGNAL_UNITS)
+    out = {**PLANT_SIGNAL_UNITS, **SAMPLED_SIGNAL_UNITS}
     for _, cls in CONTROLLERS.items():
         for sig in getattr(cls, "signals", ()):
             out.setdefault(sig.name, (sig.label or sig.name, sig.unit))
@@ -224,6 +233,10 @@ class SimulationResult:
         Extrema over every accepted step (what the metrics use).
     verification : Verification or None
         The comparison with a run at tighter tolerances, when ``simulate(verify=True)``.
+    sampled : SampledData or None
+        A digital controller's samples, broadcasts and received values (``implementation``
+        with a sample period); its signals then include ``x_measured`` and ``v_measured``, and
+        ``u`` is the held input.
     """
 
     t: np.ndarray
@@ -235,6 +248,7 @@ class SimulationResult:
     attrs: dict = field(default_factory=dict)
     extrema: Extrema | None = None
     verification: Verification | None = None
+    sampled: SampledData | None = None
 
     @property
     def converged(self) -> bool | None:
@@ -277,11 +291,19 @@ class SimulationResult:
         attrs["message"] = self.message
         if self.verification is not None:
             attrs["verification"] = self.verification.summary()
-        return xr.Dataset(
-            data_vars,
-            coords={"time": ("time", self.t, {"units": "s"}), "agent": agents},
-            attrs=attrs,
-        )
+        coords = {"time": ("time", self.t, {"units": "s"}), "agent": agents}
+        if self.sampled is not None:
+            s = self.sampled
+            data_vars["received_x"] = (("time", "edge"), s.received["x"], {"long_name": "neighbour's x as received"})
+            data_vars["received_v"] = (("time", "edge"), s.received["v"], {"long_name": "neighbour's v as received"})
+            data_vars["received_x_d"] = (("time", "agent"), s.received["x_d"], {"long_name": "leader's x_d as received"})
+            data_vars["sent"] = (("sample", "agent"), s.sent.astype(np.int8), {"long_name": "broadcast at t_k"})
+            data_vars["transmissions"] = (("agent",), s.transmissions, {"long_name": "broadcasts"})
+            coords["sample"] = ("sample", s.sample_times, {"units": "s"})
+            coords["edge_receiver"] = ("edge", s.edges[:, 0] + 1)
+            coords["edge_sender"] = ("edge", s.edges[:, 1] + 1)
+            attrs["sample_period"] = s.period
+        return xr.Dataset(data_vars, coords=coords, attrs=attrs)
 
     def to_netcdf(self, path: str | Path) -> Path:
         """Write the xarray export to a NetCDF file."""

@@ -31,6 +31,7 @@ from ._monitor import (
     INTEGRAL_ROWS,
 )
 from ._solver import METHODS
+from .implementation import Implementation, SampledData, pack_sampler
 from .result import Extrema, SimulationError, SimulationResult, Verification
 
 __all__ = ["SolverOptions", "simulate"]
@@ -132,6 +133,7 @@ def simulate(
     verify_rtol: float = 1e-2,
     max_output_times: int = MAX_OUTPUT_TIMES,
     max_output_bytes: float = 4 * 2**30,
+    implementation: Implementation | None = None,
 ) -> SimulationResult:
     """Integrate the closed loop of ``problem`` under ``controller`` from t0 to t1.
 
@@ -161,6 +163,10 @@ def simulate(
     max_output_times, max_output_bytes : int, float
         Refuse a ``saveat`` that would save more output times, or hold more bytes of saved
         trajectories, than this (4 GiB by default).
+    implementation : Implementation, optional
+        A digital, networked controller: sample period, sensors, quantisers, rate limit, link
+        delays and losses, event-triggered broadcasting (default: the ideal continuous loop).
+        The result then also holds ``x_measured``, ``v_measured`` and ``result.sampled``.
 
     Returns
     -------
@@ -168,6 +174,12 @@ def simulate(
         Signals on the output grid up to where the solve stopped, statistics and status.
     """
     solver, t0, t1 = check_call(problem, controller, solver, t0, t1)
+    implementation = Implementation() if implementation is None else implementation
+    if not isinstance(implementation, Implementation):
+        raise TypeError(f"implementation: expected an Implementation, got {type(implementation).__name__}")
+    implementation.check(problem, t0, t1)
+    controller = controller.for_sample_period(implementation.sample_period)
+    sampled = implementation.sampled
     grid = _grid(t0, t1, saveat, max_output_times)
     _check_output_memory(grid.size, problem, controller, max_output_bytes)
 
@@ -189,14 +201,28 @@ def simulate(
     )
     args = (grid, run.out, run.p, tab, solver.rtol, solver.atol, int(solver.max_steps), solver.max_abs_state,
             run.counters, run.mon)  # fmt: skip
-    # A zero-length call compiles the solver for this plant, so the compile time is reported apart.
-    kernels.advance(run.y, run.fy, run.st, t0, t0, *args)
+    sampler = None
+    if sampled:
+        sampler = pack_sampler(implementation, problem, controller, grid, t0, t1)
+        run.p = (*run.p, sampler)
+        # The extrema are those of the held input from the first sample on, not of u(t0) unsampled.
+        run.mon[2][0] = 0.0
+        run.mon[3][:] = 0.0
+        held = (run.y, run.fy, run.st, t1, grid, run.out, run.p, tab, solver.rtol, solver.atol,
+                int(solver.max_steps), solver.max_abs_state, run.counters, run.mon)  # fmt: skip
+        # A call with no samples compiles the sample loop, so the compile time is reported apart.
+        kernels.run_sampled(*held[:6], (*held[6][:3], sampler._replace(n_samples=0)), *held[7:])
+    else:
+        # A zero-length call compiles the solver for this plant, so the compile time is reported apart.
+        kernels.advance(run.y, run.fy, run.st, t0, t0, *args)
     run.st[_solver.ST_STATUS] = _solver.RUNNING
     compile_time = time.perf_counter() - start
 
     start = time.perf_counter()
     if not run.finite:
         run.st[_solver.ST_STATUS] = NON_FINITE
+    elif sampled:
+        kernels.run_sampled(*held)
     else:
         pauses = np.linspace(t0, t1, 51)[1:] if progress else np.array([t1])
         bar = _progress_bar(t1 - t0, problem, controller) if progress else None
@@ -211,6 +237,11 @@ def simulate(
     solve_time = time.perf_counter() - start
 
     done = finish_run(kernels, controller, problem, grid, run, solver)
+    record = None
+    if sampler is not None:
+        record = sampled_record(sampler, problem, done)
+        done.stats["samples"] = int(sampler.progress[0])
+        done.stats["transmissions"] = int(sampler.transmissions.sum())
     stats = {
         **done.stats,
         "compile_time_s": compile_time,
@@ -223,13 +254,16 @@ def simulate(
         "t0": t0,
         "t1": t1,
         **{f"solver_{k}": v for k, v in asdict(solver).items()},
+        **implementation.describe(),
         **(metadata or {}),
     }
-    result = SimulationResult(done.t, done.signals, done.states, done.status, done.message, stats, attrs, done.extrema)
+    result = SimulationResult(
+        done.t, done.signals, done.states, done.status, done.message, stats, attrs, done.extrema, sampled=record
+    )
     if verify:
         result = verify_result(
             result, problem, controller, t0=t0, t1=t1, saveat=saveat, solver=solver, factor=verify_factor,
-            rtol=verify_rtol, metadata=metadata,
+            rtol=verify_rtol, metadata=metadata, implementation=implementation,
         )  # fmt: skip
     if throw and not result.success:
         raise SimulationError(result.message, result)
@@ -304,14 +338,18 @@ def compare_runs(result: SimulationResult, reference: SimulationResult, solver: 
     )
 
 
-def verify_result(result, problem, controller, *, t0, t1, saveat, solver, factor, rtol, metadata) -> SimulationResult:
+def verify_result(
+    result, problem, controller, *, t0, t1, saveat, solver, factor, rtol, metadata, implementation=None
+) -> SimulationResult:
     """``result`` with its ``Verification`` attached: the same run at rtol, atol / factor."""
     finite_scalar("verify_factor", factor, positive_only=True)
     finite_scalar("verify_rtol", rtol, positive_only=True)
     if factor <= 1.0:
         raise ValueError(f"verify_factor: must be > 1 (the reference run must be tighter), got {factor}")
     tight = tightened(solver, factor)
-    reference = simulate(problem, controller, t0=t0, t1=t1, saveat=saveat, solver=tight, metadata=metadata)
+    reference = simulate(
+        problem, controller, t0=t0, t1=t1, saveat=saveat, solver=tight, metadata=metadata, implementation=implementation
+    )
     verification = compare_runs(result, reference, tight, rtol)
     message = result.message + ("" if verification.converged else f"; {verification.summary()}")
     return replace(result, verification=verification, message=message)
@@ -455,14 +493,47 @@ def finish_run(kernels, controller: Controller, problem: Problem, grid, run: _Ru
 
 def derived_signals(kernels, controller: Controller, n: int, grid, out, st, p) -> tuple:
     """(times, states, signals) of one solve: the saved states up to where it stopped, and every
-    named signal computed from them by the same compiled function as the right-hand side."""
+    named signal computed from them by the same compiled function as the right-hand side (in a
+    sampled run, from the values held at each output time, plus ``x_measured`` and ``v_measured``)."""
     n_saved = int(st[_solver.ST_GRID])
     t_out, states = grid[:n_saved], out[:n_saved]
     names = signal_names(controller)
     signals_arr = np.zeros((n_saved, len(names), n))
     counters = np.zeros(1 + len(controller.counter_names))
-    kernels.derive(t_out, states, p, signals_arr, np.zeros_like(states), counters)
-    return t_out, states, {name: np.ascontiguousarray(signals_arr[:, k, :]) for k, name in enumerate(names)}
+    if len(p) == 4:
+        sampler = p[3]
+        # The held values are recorded up to the last sample taken; the grid ends no later.
+        n_saved = min(n_saved, int(sampler.progress[1]))
+        t_out, states, signals_arr = t_out[:n_saved], states[:n_saved], signals_arr[:n_saved]
+        kernels.derive_held(t_out, states, p, signals_arr, np.zeros_like(states), counters)
+    else:
+        kernels.derive(t_out, states, p, signals_arr, np.zeros_like(states), counters)
+    signals = {name: np.ascontiguousarray(signals_arr[:, k, :]) for k, name in enumerate(names)}
+    if len(p) == 4:
+        signals["x_measured"] = sampler.rec_xm[:n_saved].copy()
+        signals["v_measured"] = sampler.rec_vm[:n_saved].copy()
+    return t_out, states, signals
+
+
+def sampled_record(sampler, problem: Problem, done) -> SampledData:
+    """The ``SampledData`` of a finished sampled run."""
+    taken = int(sampler.progress[0])
+    indptr, indices, _ = problem.graph.csr
+    receivers = np.repeat(np.arange(problem.n), np.diff(indptr))
+    n_saved = done.t.size
+    received = {
+        "x": sampler.rec_x_nb[:n_saved].copy(),
+        "v": sampler.rec_v_nb[:n_saved].copy(),
+        "x_d": sampler.rec_lead[:n_saved, 0, :].copy(),
+    }
+    return SampledData(
+        float(sampler.period),
+        sampler.t0 + sampler.period * np.arange(taken),
+        sampler.sent[:taken].astype(bool),
+        sampler.transmissions.copy(),
+        np.stack([receivers, indices]).T.astype(np.int64),
+        received,
+    )
 
 
 def status_message(

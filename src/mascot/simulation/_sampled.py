@@ -1,0 +1,220 @@
+"""The compiled sample loop of a digital, networked controller (``Implementation`` with T > 0).
+
+``run_sampled``, ``derive_held`` and ``measure_and_communicate`` are written here but compiled in
+each generated plant module (``_plant.py``), where ``controller_kernel``, ``rhs_held`` (the plant
+with the held input), ``advance_held`` (the solver over ``rhs_held``), ``leader_eval``,
+``nussbaum`` and ``Env`` are globals. Between two samples the solver integrates the plant (and,
+with ``discretisation = "hold"``, the controller's ODEs on the held inputs); it restarts at
+every sample and never steps across one.
+
+Random draws come from a counter-based generator (splitmix64 of seed, stream, sample and
+index), so a run is reproducible, independent of the order of evaluation, and needs no stored
+noise: stream 1 and 2 the noise on x and v (normal draws use streams 11, 12 and 21, 22), stream
+3 the losses (indexed by the sample a message was sent and its link).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+STREAM_X, STREAM_V, STREAM_LOSS = 1, 2, 3
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_M2 = np.uint64(0x94D049BB133111EB)
+
+
+@njit(cache=True)
+def _mix(z):
+    z = z + _GOLDEN
+    z = (z ^ (z >> np.uint64(30))) * _M1
+    z = (z ^ (z >> np.uint64(27))) * _M2
+    return z ^ (z >> np.uint64(31))
+
+
+@njit(cache=True)
+def uniform01(seed, stream, k, i):
+    """A uniform draw in [0, 1) determined by (seed, stream, k, i)."""
+    z = _mix(np.uint64(seed))
+    z = _mix(z ^ np.uint64(stream))
+    z = _mix(z ^ np.uint64(k))
+    z = _mix(z ^ np.uint64(i))
+    return float(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@njit(cache=True)
+def normal01(seed, stream, k, i):
+    """A standard normal draw determined by (seed, stream, k, i) (Box-Muller)."""
+    u1 = uniform01(seed, 10 * stream + 1, k, i)
+    u2 = uniform01(seed, 10 * stream + 2, k, i)
+    return math.sqrt(-2.0 * math.log(1.0 - u1)) * math.cos(2.0 * math.pi * u2)
+
+
+@njit(cache=True)
+def quantise(value, kind, q):
+    """Uniform (kind 0: q round(v / q)) or logarithmic (kind 1: level +-q^j) quantiser; q = 0: none."""
+    if q <= 0.0 or not math.isfinite(value):
+        return value
+    if kind == 0:
+        return q * math.floor(value / q + 0.5)
+    if value == 0.0:
+        return 0.0
+    # Levels q^j; v maps to q^j when q^j / (1 + delta) < |v| <= q^j / (1 - delta).
+    delta = (1.0 - q) / (1.0 + q)
+    j = math.floor(math.log(abs(value) * (1.0 - delta)) / math.log(q))
+    level = q**j
+    return level if value > 0.0 else -level
+
+
+def measure_and_communicate(k, tk, y, plant, S):
+    """Sample k: measure, broadcast (when triggered) and receive what has arrived, into ``S``."""
+    n = plant.n
+    indices = plant.indices
+    n_edges = indices.size
+    for i in range(n):
+        x = y[i]
+        v = y[n + i]
+        if S.std_x[i] > 0.0:
+            if S.noise_kind == 0:
+                x += S.std_x[i] * normal01(S.seed, STREAM_X, k, i)
+            else:
+                x += S.std_x[i] * (2.0 * uniform01(S.seed, STREAM_X, k, i) - 1.0)
+        if S.std_v[i] > 0.0:
+            if S.noise_kind == 0:
+                v += S.std_v[i] * normal01(S.seed, STREAM_V, k, i)
+            else:
+                v += S.std_v[i] * (2.0 * uniform01(S.seed, STREAM_V, k, i) - 1.0)
+        S.xm[i] = quantise(x, S.qm_kind, S.q_x)
+        S.vm[i] = quantise(v, S.qm_kind, S.q_v)
+    slot = k % S.depth
+    xd, xd1, xd2 = leader_eval(tk, plant.leader)  # noqa: F821 (a global of the generated module)
+    S.buf_lead[slot, 0] = quantise(xd, S.qm_kind, S.q_net)
+    S.buf_lead[slot, 1] = quantise(xd1, S.qm_kind, S.q_net)
+    S.buf_lead[slot, 2] = quantise(xd2, S.qm_kind, S.q_net)
+    for j in range(n):
+        send = True
+        if S.event and k > 0:
+            threshold = S.c0 + S.c1 * math.exp(-S.decay * (tk - S.t0)) + S.sigma * abs(S.xm[j])
+            send = abs(S.xm[j] - S.last_x[j]) >= threshold
+        S.buf_sent[slot, j] = send
+        if send:
+            S.last_x[j] = S.xm[j]
+            S.last_v[j] = S.vm[j]
+            S.buf_x[slot, j] = quantise(S.xm[j], S.qm_kind, S.q_net)
+            S.buf_v[slot, j] = quantise(S.vm[j], S.qm_kind, S.q_net)
+            S.transmissions[j] += 1
+            S.sent[k, j] = 1
+    for e in range(n_edges + n):
+        m = k - S.delay[e]
+        if m < 0:
+            continue  # nothing has arrived yet: the receiver holds the value at t0
+        ms = m % S.depth
+        if e < n_edges:
+            j = indices[e]
+            arrived = S.buf_sent[ms, j]
+        else:
+            arrived = True
+        if arrived and S.loss[e] > 0.0:
+            arrived = uniform01(S.seed, STREAM_LOSS, m, e) >= S.loss[e]
+        if arrived:
+            if e < n_edges:
+                S.x_nb[e] = S.buf_x[ms, j]
+                S.v_nb[e] = S.buf_v[ms, j]
+            else:
+                for r in range(3):
+                    S.lead[r, e - n_edges] = S.buf_lead[ms, r]
+
+
+def run_sampled(y, fy, st, t1, grid, out, p, tab, rtol, atol, max_steps, max_abs, counters, mon):
+    """Every sample from S.progress[0] on: measure, communicate, run the controller, hold u, integrate."""
+    plant, q, work, S = p
+    n = plant.n
+    size = y.size
+    ps = 2 * n
+    span = ps if S.euler else size
+    sig = mon[0]
+    integrand_rows = mon[8]
+    previous = mon[10]
+    period = S.period
+    status = RUNNING  # noqa: F821
+    gr = S.progress[1]
+    for k in range(S.progress[0], S.n_samples):
+        tk = S.t0 + k * period
+        t_next = S.t0 + (k + 1) * period
+        last = k == S.n_samples - 1 or t_next >= t1
+        if last:
+            t_next = t1
+        measure_and_communicate(k, tk, y, plant, S)
+        env = Env(S.xm, S.vm, S.zeros, S.zeros, S.lead, nussbaum, S.x_nb, S.v_nb)  # noqa: F821
+        controller_kernel(tk, y[ps:], plant, env, q, S.dyc, S.u_raw, S.sigc, counters)  # noqa: F821
+        for i in range(n):
+            u = S.u_raw[i]
+            if S.rate[i] > 0.0:
+                step = S.rate[i] * period
+                u = min(max(u, S.u[i] - step), S.u[i] + step)
+            S.u[i] = quantise(u, S.qu_kind, S.q_u)
+        S.clock[0] = tk
+        # What is held over [t_k, t_k+1), for the output times there.
+        while gr < grid.size and (grid[gr] < t_next or last):
+            S.rec_tk[gr] = tk
+            for i in range(n):
+                S.rec_u[gr, i] = S.u[i]
+                S.rec_xm[gr, i] = S.xm[i]
+                S.rec_vm[gr, i] = S.vm[i]
+                for r in range(3):
+                    S.rec_lead[gr, r, i] = S.lead[r, i]
+            for e in range(S.x_nb.size):
+                S.rec_x_nb[gr, e] = S.x_nb[e]
+                S.rec_v_nb[gr, e] = S.v_nb[e]
+            if S.euler:
+                for j in range(ps, size):
+                    out[gr, j] = y[j]
+            gr += 1
+        # Restart at t_k with the new u: its derivative, and the integrands' values after the jump.
+        rhs_held(tk, y[:span], p, fy[:span], sig, counters)  # noqa: F821
+        for i in range(n):
+            previous[0, i] = abs(sig[integrand_rows[0], i])
+            previous[1, i] = sig[integrand_rows[1], i]
+        st[ST_STATUS] = RUNNING  # noqa: F821
+        advance_held(y[:span], fy[:span], st, t_next, t_next, grid, out, p, tab, rtol, atol, max_steps, max_abs,  # noqa: F821
+                     counters, mon)  # fmt: skip
+        status = int(st[ST_STATUS])  # noqa: F821
+        S.progress[0] = k + 1
+        S.progress[1] = gr
+        if status != SUCCESS:  # noqa: F821
+            break
+        # The controller's update from t_k to t_k+1 (Euler; with "hold", only its sampled blocks).
+        bad = False
+        for j in range(size - ps):
+            if S.euler or S.discrete[j]:
+                y[ps + j] += period * S.dyc[j]
+            if not (abs(y[ps + j]) <= max_abs):
+                bad = True
+        if bad:
+            rhs_held(t_next, y[:span], p, fy[:span], sig, counters)  # noqa: F821
+            status = classify_failure(DIVERGED, t_next, y, fy, mon)  # noqa: F821
+            st[ST_STATUS] = status  # noqa: F821
+            break
+        if last:
+            break
+    return status
+
+
+def derive_held(times, states, p, signals, derivatives, counters):
+    """Every signal at the output times, from the values held there (``S.rec_*``)."""
+    plant, q, work, S = p
+    n = plant.n
+    for g in range(times.size):
+        S.clock[0] = S.rec_tk[g]
+        for i in range(n):
+            S.u[i] = S.rec_u[g, i]
+            S.xm[i] = S.rec_xm[g, i]
+            S.vm[i] = S.rec_vm[g, i]
+            for r in range(3):
+                S.lead[r, i] = S.rec_lead[g, r, i]
+        for e in range(S.x_nb.size):
+            S.x_nb[e] = S.rec_x_nb[g, e]
+            S.v_nb[e] = S.rec_v_nb[g, e]
+        rhs_held(times[g], states[g], p, derivatives[g], signals[g], counters)  # noqa: F821
