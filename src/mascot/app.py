@@ -143,6 +143,7 @@ def run_scenario(
         progress=progress,
         metadata=metadata,
         verify=verify,
+        implementation=scenario.implementation,
     )
     out.mkdir(parents=True, exist_ok=True)
     name = scenario.name

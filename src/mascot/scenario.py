@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import importlib
 import types
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +26,7 @@ from .problem.faults import Actuator, Chain
 from .reader import Reader, allowed_keys, kind_of, parse_toml, read_fields, read_form, read_text, shipped_text
 from .registry import CONTROLLERS, FAULTS, GRAPH_BUILDERS, LEADERS
 from .simulation import SolverOptions
+from .simulation.implementation import Implementation, Link
 from .simulation.simulate import DEFAULT_SAVEAT
 
 __all__ = [
@@ -64,6 +65,8 @@ class Scenario:
         The scheme with its parameters.
     solver : SolverOptions
         Integrator settings.
+    implementation : Implementation
+        How the controller is built (``Implementation()``: the ideal continuous loop).
     t0, t1 : float
         Horizon (s).
     saveat : float
@@ -80,6 +83,7 @@ class Scenario:
     t1: float
     saveat: float
     settings: dict
+    implementation: Implementation = field(default_factory=Implementation)
 
     def to_toml(self) -> str:
         """The resolved settings as TOML text (loading it gives the same scenario)."""
@@ -316,6 +320,39 @@ def _solver(r: _Reader, raw) -> tuple[dict, SolverOptions]:
     return out, SolverOptions(**kwargs)
 
 
+LINK_KEYS = ("receiver", "sender", "delay", "loss")
+
+
+def _implementation(r: _Reader, raw, n: int) -> tuple[dict, Implementation]:
+    raw = r.table(raw, "implementation", (*allowed_keys(Implementation), "link"))
+    out, kwargs = read_fields(r, Implementation, raw, "implementation", n)
+    links_raw = raw.get("link", [])
+    if not isinstance(links_raw, list):
+        r.fail("implementation.link", f"expected an array of tables ([[implementation.link]]), got {kind_of(links_raw)}")
+    links, links_out = [], []
+    for k, item in enumerate(links_raw):
+        where = f"implementation.link[{k}]"
+        item = r.table(item, where, LINK_KEYS, required=("receiver", "sender"))
+        receiver = r.integer(item["receiver"], f"{where}.receiver", minimum=0)
+        sender = item["sender"]
+        if sender != "leader":
+            sender = r.integer(sender, f"{where}.sender", minimum=0)
+        delay = r.number(item["delay"], f"{where}.delay", nonnegative=True) if "delay" in item else None
+        loss = r.number(item["loss"], f"{where}.loss", nonnegative=True) if "loss" in item else None
+        try:
+            links.append(Link(receiver, sender, delay, loss))
+        except ValueError as exc:
+            key, _, reason = str(exc).partition(": ")
+            r.fail(f"{where}.{key.removeprefix('link.')}", reason)
+        links_out.append({key: value for key, value in item.items()})
+    try:
+        implementation = Implementation(**kwargs, links=tuple(links))
+    except (ValueError, TypeError) as exc:
+        key, _, reason = str(exc).partition(": ")
+        r.fail(f"implementation.{key}", reason)
+    return {**out, **({"link": links_out} if links_out else {})}, implementation
+
+
 def _simulation(r: _Reader, raw) -> dict:
     raw = r.table(raw, "simulation", ("t0", "t1", "saveat"))
     t0 = r.number(raw.get("t0", 0.0), "simulation.t0")
@@ -336,7 +373,7 @@ def check_output_times(r: Reader, path: str, horizon: float, saveat: float) -> N
                f"{MAX_OUTPUT_TIMES:,}")  # fmt: skip
 
 
-TOP_KEYS = ("name", "agents", "graph", "leader", "fault", "controller", "solver", "simulation")
+TOP_KEYS = ("name", "agents", "graph", "leader", "fault", "controller", "solver", "implementation", "simulation")
 
 
 def loads_scenario(text: str, *, source: str = "<string>", allow_python: bool = False) -> Scenario:
@@ -357,6 +394,7 @@ def loads_scenario(text: str, *, source: str = "<string>", allow_python: bool = 
     fault_out, fault = _fault(r, raw.get("fault", {"type": "none"}), n)
     ctrl_out, controller = _controller(r, raw["controller"], n)
     solver_out, solver = _solver(r, raw.get("solver", {}))
+    impl_out, implementation = _implementation(r, raw.get("implementation", {}), n)
     sim = _simulation(r, raw.get("simulation", {}))
     try:
         problem = Problem(agents, graph, leader, fault, name=name)
@@ -367,6 +405,12 @@ def loads_scenario(text: str, *, source: str = "<string>", allow_python: bool = 
         problem.check_horizon(sim["t0"], sim["t1"])
     except ValueError as exc:
         r.fail("fault", f"{exc} (checked every 1 ms of the horizon)")
+    try:
+        implementation.check(problem, sim["t0"], sim["t1"])
+        controller.for_sample_period(implementation.sample_period)
+    except ValueError as exc:
+        key, _, reason = str(exc).partition(": ")
+        r.fail(key.replace("implementation.links[", "implementation.link["), reason)
     settings: dict[str, Any] = {
         "name": name,
         "agents": agents_out,
@@ -375,9 +419,10 @@ def loads_scenario(text: str, *, source: str = "<string>", allow_python: bool = 
         "fault": fault_out,
         "controller": ctrl_out,
         "solver": solver_out,
+        **({"implementation": impl_out} if "implementation" in raw else {}),
         "simulation": sim,
     }
-    return Scenario(name, problem, controller, solver, sim["t0"], sim["t1"], sim["saveat"], settings)
+    return Scenario(name, problem, controller, solver, sim["t0"], sim["t1"], sim["saveat"], settings, implementation)
 
 
 def _check_controller_fits(r: _Reader, controller, problem: Problem) -> None:

@@ -20,11 +20,22 @@ from ..problem.problem import Problem
 from . import _solver
 from ._engine import kernels_for, schedule
 from .result import SimulationResult
-from .simulate import NON_FINITE, SHARED_WATCH, SolverOptions, _grid, _Run, check_call, finish_run, start_run
+from .implementation import Implementation
+from .simulate import (
+    NON_FINITE,
+    SHARED_WATCH,
+    SolverOptions,
+    _grid,
+    _Run,
+    check_call,
+    finish_run,
+    simulate,
+    start_run,
+)
 
 __all__ = ["simulate_batch", "BatchResult", "apply_variation"]
 
-_SECTIONS = ("agents", "fault", "controller")
+_SECTIONS = ("agents", "fault", "controller", "implementation")
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,8 +69,11 @@ def apply_variation(problem: Problem, controller: Controller, variation: dict) -
         section, _, name = key.partition(".")
         if section not in _SECTIONS or not name:
             raise ValueError(
-                f"variations: unknown key {key!r}; use agents.<field>, fault.<field> or controller.<field>"
+                f"variations: unknown key {key!r}; use agents.<field>, fault.<field>, controller.<field> or "
+                "implementation.<field>"
             )
+        if section == "implementation":
+            continue  # read by ``apply_implementation``
         {"agents": agents_kw, "fault": fault_kw, "controller": ctrl_kw}[section][name] = value
     try:
         agents = replace(problem.agents, **agents_kw) if agents_kw else problem.agents  # type: ignore[arg-type]
@@ -72,6 +86,17 @@ def apply_variation(problem: Problem, controller: Controller, variation: dict) -
     except TypeError as exc:
         raise ValueError(f"variations: {exc}") from None
     return replace(problem, agents=agents, actuator=actuator), controller
+
+
+def apply_implementation(implementation: Implementation, variation: dict) -> Implementation:
+    """``implementation`` with the ``implementation.<field>`` entries of ``variation`` set."""
+    changes = {k.partition(".")[2]: v for k, v in variation.items() if k.startswith("implementation.")}
+    if not changes:
+        return implementation
+    try:
+        return replace(implementation, **changes)
+    except TypeError as exc:
+        raise ValueError(f"variations: {exc}") from None
 
 
 def _schedule_key(problem: Problem):
@@ -116,6 +141,7 @@ def simulate_batch(
     solver: SolverOptions | None = None,
     chunk_size: int = 256,
     keep_results: bool = False,
+    implementation: Implementation | None = None,
 ) -> BatchResult:
     """Run every variation of one problem structure in parallel compiled loops.
 
@@ -133,6 +159,10 @@ def simulate_batch(
         Runs held in memory at once.
     keep_results : bool
         Also return each run's ``SimulationResult``.
+    implementation : Implementation, optional
+        A digital, networked controller for every run (variations may set
+        ``implementation.<field>``); such runs are solved one after the other by ``simulate``
+        (the sample loop has no parallel batch form).
 
     Returns
     -------
@@ -148,6 +178,17 @@ def simulate_batch(
     rows: list[dict] = []
     results: list[SimulationResult] | None = [] if keep_results else None
     kernels = None
+    implementation = Implementation() if implementation is None else implementation
+    if implementation.sampled or any(k.startswith("implementation.") for v in variations for k in v):
+        for index, variation in enumerate(variations):
+            prob, ctrl = apply_variation(problem, controller, variation)
+            check_same_structure(problem, prob, variation)
+            impl = apply_implementation(implementation, variation)
+            result = simulate(prob, ctrl, t0=t0, t1=t1, saveat=saveat, solver=solver, implementation=impl)
+            rows.append(_row(index, variation, result, ctrl))
+            if results is not None:
+                results.append(result)
+        return BatchResult(rows, results, time.perf_counter() - start)
     for first in range(0, len(variations), chunk_size):
         chunk = variations[first : first + chunk_size]
         pairs = [apply_variation(problem, controller, v) for v in chunk]
@@ -199,23 +240,30 @@ def simulate_batch(
             attrs = {"problem": problem.name, **pairs[r][1].describe()}
             result = SimulationResult(done.t, done.signals, done.states, done.status, done.message, done.stats, attrs,
                                       done.extrema)  # fmt: skip
-            metrics = tracking_metrics(result)
-            rows.append(
-                {
-                    "run": first + r,
-                    **{k: _plain(v) for k, v in chunk[r].items()},
-                    "status": done.status,
-                    "t_final": done.stats["t_final"],
-                    "steps": done.stats["steps"],
-                    "nfev": done.stats["nfev"],
-                    **{name: done.stats[name] for name in pairs[r][1].counter_names},
-                    **_diagnostics(done.stats),
-                    **metrics["overall"],
-                }
-            )
+            rows.append(_row(first + r, chunk[r], result, pairs[r][1]))
             if results is not None:
                 results.append(result)
     return BatchResult(rows, results, time.perf_counter() - start)
+
+
+def _row(index: int, variation: dict, result: SimulationResult, controller: Controller) -> dict:
+    """One row of a batch's table: the variation, the status, the statistics and the metrics."""
+    stats = result.stats
+    row = {
+        "run": index,
+        **{k: _plain(v) for k, v in variation.items()},
+        "status": result.status,
+        "t_final": stats["t_final"],
+        "steps": stats["steps"],
+        "nfev": stats["nfev"],
+        **{name: stats[name] for name in controller.counter_names},
+        **_diagnostics(stats),
+        **tracking_metrics(result)["overall"],
+    }
+    if "transmissions" in stats:
+        row["samples"] = stats["samples"]
+        row["transmissions"] = stats["transmissions"]
+    return row
 
 
 def _diagnostics(stats: dict) -> dict:

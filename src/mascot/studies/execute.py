@@ -134,6 +134,7 @@ def run_chunk(task: dict) -> tuple[int, list[dict]]:
         saveat=task["saveat"],
         solver=task["solver"],
         chunk_size=len(task["variations"]),
+        implementation=scenario.implementation,
     )
     rows = [{k: v for k, v in row.items() if k != "run" and k not in variation}
             for variation, row in zip(task["variations"], batch.rows, strict=True)]  # fmt: skip
@@ -155,6 +156,7 @@ def run_chunk(task: dict) -> tuple[int, list[dict]]:
             saveat=task["saveat"],
             solver=solver,
             chunk_size=len(pending),
+            implementation=scenario.implementation,
         )
         still = []
         for k, ref in zip(pending, reference.rows, strict=True):

@@ -28,8 +28,9 @@ and seeded random draws from stated distributions. The runs are their product, i
     "agents.x0" = { uniform = [0.0, 0.5], per_agent = true }
     "fault.omega" = { uniform = [1.0, 2.0] }
 
-Keys of ``grid`` and ``random.vary`` are ``agents.<x0|v0|a1|a2>``, ``fault.<parameter>`` or
-``controller.<numeric field>``. Every error is one line, ``FILE: key.path: reason``.
+Keys of ``grid`` and ``random.vary`` are ``agents.<x0|v0|a1|a2>``, ``fault.<parameter>``,
+``controller.<numeric field>`` or ``implementation.<numeric field>`` (sample_period, noise_x,
+delay, loss, trigger_c0, ...). Every error is one line, ``FILE: key.path: reason``.
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ from .. import __version__
 from ..reader import Reader, kind_of, parse_toml, read_text, shipped_text
 from ..scenario import BUILTIN, Scenario, ScenarioError, builtin_scenario, check_output_times, load_scenario
 from ..simulation._engine import initial_state
-from ..simulation.batch import apply_variation, check_same_structure
+from ..simulation.batch import apply_implementation, apply_variation, check_same_structure
 
 __all__ = ["Sweep", "SweepError", "load_sweep", "loads_sweep", "builtin_sweep", "BUILTIN_SWEEPS"]
 
@@ -199,9 +200,10 @@ def _check_key(r: Reader, key: str, path: str, scenario: Scenario) -> None:
         "agents": AGENT_FIELDS,
         "fault": _numeric_fields(scenario.problem.shared_actuator) if scenario.problem.shared_actuator else (),
         "controller": _numeric_fields(scenario.controller),
+        "implementation": _numeric_fields(scenario.implementation),
     }
     if section not in allowed or not field:
-        r.fail(path, "expected agents.<field>, fault.<field> or controller.<field>")
+        r.fail(path, "expected agents.<field>, fault.<field>, controller.<field> or implementation.<field>")
     if field not in allowed[section]:
         fields = ", ".join(allowed[section]) or "none"
         r.fail(path, f"{section} has no numeric setting {field!r}; it has: {fields}")
@@ -460,6 +462,9 @@ def _check_runs(r: Reader, scenario: Scenario, variations: list, columns: list) 
             check_same_structure(scenario.problem, problem, variation)
             initial_state(problem, controller)
             controller.pack(problem)
+            implementation = apply_implementation(scenario.implementation, variation)
+            implementation.check(problem, scenario.t0, scenario.t1)
+            controller.for_sample_period(implementation.sample_period)
         except (ValueError, TypeError) as exc:
             r.fail(f"run {cols['run']}", f"{exc} (with {variation})")
 
