@@ -156,8 +156,9 @@ def run_sampled(y, fy, st, t1, grid, out, p, tab, rtol, atol, max_steps, max_abs
                 u = min(max(u, S.u[i] - step), S.u[i] + step)
             S.u[i] = quantise(u, S.qu_kind, S.q_u)
         S.clock[0] = tk
-        # What is held over [t_k, t_k+1), for the output times there.
-        while gr < grid.size and (grid[gr] < t_next or last):
+        # What is held over [t_k, t_k+1), for the output times there (an output time within
+        # 1e-9 T of t_k+1, such as 0.03 against 300 x 1e-4 = 0.030000000000000002, is at t_k+1).
+        while gr < grid.size and (grid[gr] < t_next - 1e-9 * period or last):
             S.rec_tk[gr] = tk
             for i in range(n):
                 S.rec_u[gr, i] = S.u[i]
