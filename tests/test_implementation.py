@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 
 import mascot
 from mascot.cases import paper
-from mascot.simulation._sampled import normal01, quantise, uniform01
 from mascot.scenario import ScenarioError, builtin_scenario, loads_scenario
+from mascot.simulation._sampled import normal01, quantise, uniform01
 from mascot.simulation.implementation import Implementation, Link
 from mascot.studies import load_sweep, read_table, run_sweep
 
@@ -87,9 +87,7 @@ def test_delayed_leader_is_the_analytic_delayed_signal(case1):
 
 def test_loss_rate_is_within_a_binomial_interval(case1):
     p = 0.3
-    run = mascot.simulate(
-        case1, FILTERED, t1=T1, implementation=Implementation(sample_period=1e-4, loss=p, seed=11)
-    )
+    run = mascot.simulate(case1, FILTERED, t1=T1, implementation=Implementation(sample_period=1e-4, loss=p, seed=11))
     # Count arrivals through the receivers' held values: a lost message leaves the value unchanged.
     assert run.status == "success"
     draws = np.array([uniform01(11, 3, m, e) for m in range(run.stats["samples"]) for e in range(7)])
@@ -185,7 +183,8 @@ def test_per_link_settings_and_netcdf(case1, tmp_path):
 def test_scenario_section_and_sweep_keys(tmp_path):
     text = builtin_scenario("case1").to_toml()
     text = text.replace('alpha_dot = "exact"', 'alpha_dot = "filtered"')
-    text += '\n[implementation]\nsample_period = 1e-4\ndelay = 2e-4\n\n[[implementation.link]]\nreceiver = 0\nsender = "leader"\nloss = 0.2\n'
+    text += "\n[implementation]\nsample_period = 1e-4\ndelay = 2e-4\n"
+    text += '\n[[implementation.link]]\nreceiver = 0\nsender = "leader"\nloss = 0.2\n'
     scenario = loads_scenario(text)
     assert scenario.implementation.delay == 2e-4 and scenario.implementation.links[0].sender == "leader"
     again = loads_scenario(scenario.to_toml())

@@ -95,8 +95,8 @@ def test_fixed_gain_rejects_other_directions():
 # A fourth scheme in a few lines: proportional-derivative tracking with known directions.
 @njit(cache=False)
 def _pd_kernel(t, yc, plant, env, q, dyc, u, sig, counters):
-    n, indptr, indices, weights, pin, a1, a2 = (
-        plant.n, plant.indptr, plant.indices, plant.weights, plant.pinning, plant.a1, plant.a2
+    n, indptr, weights, pin, a1, a2 = (
+        plant.n, plant.indptr, plant.weights, plant.pinning, plant.a1, plant.a2
     )  # fmt: skip
     x, v, lead = env.x, env.v, env.lead
     kp, kd = q

@@ -236,7 +236,55 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("folder", type=Path, help="the sweep's output folder")
     report.add_argument("--out", type=Path, default=None, help="report folder (default FOLDER/report)")
     report.add_argument("--formats", type=_formats, default=("png",), help="figure formats, e.g. png,pdf")
+    margins = sub.add_parser(
+        "margins",
+        help="implementation margins: sample period, noise, delay, loss, event triggering",
+        description="Run Scheme 1 (paper's gains, filtered alpha-dot) on the paper's cases as a digital, "
+        "networked controller, one setting varied at a time, and write margins.md, margins.csv, margins.json "
+        "and margins.png to --out.",
+    )
+    margins.add_argument("--out", type=Path, required=True, help="output folder")
+    margins.add_argument("--cases", type=_names, default=("case1", "case2"), help="comma-separated cases")
+    margins.add_argument("--t1", type=float, default=30.0, help="horizon (s)")
+    margins.add_argument("--period", type=float, default=1e-4, help="base sample period T (s) of the other margins")
+    margins.add_argument("--periods", type=_numbers, default=None, help="sample periods to try, e.g. 1e-4,1e-3")
+    margins.add_argument("--max-steps", type=int, default=300_000, help="step cap of each run")
     return parser
+
+
+def _names(text: str) -> tuple[str, ...]:
+    from .cases.paper import CASES
+
+    names = tuple(part.strip() for part in text.split(",") if part.strip())
+    for name in names:
+        if name not in CASES:
+            raise argparse.ArgumentTypeError(f"unknown case {name!r}; choose from {', '.join(CASES)}")
+    return names
+
+
+def _numbers(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+    if not values or not all(v > 0 and v == v and v != float("inf") for v in values):
+        raise argparse.ArgumentTypeError(f"expected positive, finite numbers, got {text!r}")
+    return values
+
+
+def _margins(args) -> int:
+    from .studies.margins import PERIODS, MarginSettings, run_margins
+
+    if args.max_steps < 1:
+        raise ValueError(f"--max-steps: expected a positive integer, got {args.max_steps}")
+    settings = MarginSettings(
+        cases=args.cases, t1=args.t1, period=args.period, periods=args.periods or PERIODS, max_steps=args.max_steps
+    )
+    prepare_output(args.out)
+    out = run_margins(args.out, settings, progress=lambda line: print(line, flush=True))
+    print((out / "margins.md").read_text())
+    print(f"wrote {out}")
+    return 0
 
 
 def load_plugins(argv: list[str] | None) -> None:
@@ -261,6 +309,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "init":
         return write_template(args.name, force=args.force)
     try:
+        if args.command == "margins":
+            return _margins(args)
         if args.command in ("sweep", "report"):
             if getattr(args, "out", None) is not None and args.out.exists() and not args.out.is_dir():
                 raise OutputError(f"--out: {args.out} is a file, not a folder")

@@ -328,7 +328,7 @@ def _implementation(r: _Reader, raw, n: int) -> tuple[dict, Implementation]:
     out, kwargs = read_fields(r, Implementation, raw, "implementation", n)
     links_raw = raw.get("link", [])
     if not isinstance(links_raw, list):
-        r.fail("implementation.link", f"expected an array of tables ([[implementation.link]]), got {kind_of(links_raw)}")
+        r.fail("implementation.link", f"expected an array of tables [[implementation.link]], got {kind_of(links_raw)}")
     links, links_out = [], []
     for k, item in enumerate(links_raw):
         where = f"implementation.link[{k}]"

@@ -74,7 +74,8 @@ def kernels_for(problem: Problem, controller: Controller, *, kernel=None, n_q: i
 
 def pack(problem: Problem, controller: Controller) -> tuple:
     """(plant, controller parameters, workspace): what the compiled ``rhs`` reads."""
-    return (pack_plant(problem), controller.pack(problem), np.zeros((WORK_ROWS, max(problem.n, problem.graph.csr[1].size, 1))))
+    width = max(problem.n, problem.graph.csr[1].size, 1)
+    return (pack_plant(problem), controller.pack(problem), np.zeros((WORK_ROWS, width)))
 
 
 def initial_state(problem: Problem, controller: Controller) -> np.ndarray:

@@ -306,8 +306,8 @@ def _solver_source() -> str:
         node = _Renamed({"rhs": rhs}).visit(node)
         node.decorator_list = [ast.parse("njit(cache=CACHE)", mode="eval").body]
         parts.append(ast.unparse(node))
-    for func in (_sampled.measure_and_communicate, _sampled.run_sampled, _sampled.derive_held):
-        node = ast.parse(textwrap.dedent(inspect.getsource(func))).body[0]
+    for loop in (_sampled.measure_and_communicate, _sampled.run_sampled, _sampled.derive_held):
+        node = ast.parse(textwrap.dedent(inspect.getsource(loop))).body[0]
         assert isinstance(node, ast.FunctionDef)
         node.decorator_list = [ast.parse("njit(cache=CACHE)", mode="eval").body]
         parts.append(ast.unparse(node))

@@ -19,8 +19,8 @@ from ..interface import Plant
 from ..problem.problem import Problem
 from . import _solver
 from ._engine import kernels_for, schedule
-from .result import SimulationResult
 from .implementation import Implementation
+from .result import SimulationResult
 from .simulate import (
     NON_FINITE,
     SHARED_WATCH,

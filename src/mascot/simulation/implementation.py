@@ -136,7 +136,8 @@ class Implementation:
             ("quantise_u", self.control_quantiser),
         ):
             if kind == "log" and not getattr(self, name) < 1.0:
-                raise ValueError(f"{name}: a logarithmic quantiser's density must be in (0, 1), got {getattr(self, name)}")
+                value = getattr(self, name)
+                raise ValueError(f"{name}: a logarithmic quantiser's density must be in (0, 1), got {value}")
         if isinstance(self.seed, bool) or int(self.seed) != self.seed or self.seed < 0 or self.seed >= 2**63:
             raise ValueError(f"seed: expected an integer in [0, 2^63), got {self.seed!r}")
         for name in ("noise_x", "noise_v", "rate_limit"):

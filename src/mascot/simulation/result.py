@@ -296,7 +296,8 @@ class SimulationResult:
             s = self.sampled
             data_vars["received_x"] = (("time", "edge"), s.received["x"], {"long_name": "neighbour's x as received"})
             data_vars["received_v"] = (("time", "edge"), s.received["v"], {"long_name": "neighbour's v as received"})
-            data_vars["received_x_d"] = (("time", "agent"), s.received["x_d"], {"long_name": "leader's x_d as received"})
+            received_xd = {"long_name": "leader's x_d as received"}
+            data_vars["received_x_d"] = (("time", "agent"), s.received["x_d"], received_xd)
             data_vars["sent"] = (("sample", "agent"), s.sent.astype(np.int8), {"long_name": "broadcast at t_k"})
             data_vars["transmissions"] = (("agent",), s.transmissions, {"long_name": "broadcasts"})
             coords["sample"] = ("sample", s.sample_times, {"units": "s"})

@@ -1,0 +1,153 @@
+"""Implementation margins: what of the paper's controller survives a digital, networked build.
+
+For each case, Scheme 1 with the paper's gains and filtered alpha-dot (the exact one needs
+derivatives no sensor gives) is run continuous (the reference) and then sampled, varying one
+setting at a time from a base implementation (sample period ``period``, nothing else):
+
+- the sample period T;
+- the noise std on x and v (normal, seeded);
+- the delay of every link (whole samples);
+- the loss probability of every message (seeded);
+- event-triggered broadcasting (threshold c0) against periodic, at the base period.
+
+Each run is classified as in the direction study: ``tracks`` when it reaches t1 with max |x_i -
+x_d| after ``settle`` seconds at most ``tolerance``; ``bounded`` when it reaches t1 without
+tracking; otherwise its status (``escaped``, ``diverged``, ``max_steps``...).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..control.scheme1 import Scheme1
+from ..simulation.implementation import Implementation
+from ..simulation.simulate import SolverOptions, simulate
+
+__all__ = ["MarginSettings", "run_margins", "PERIODS"]
+
+PERIODS = (1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1)
+NOISES = (1e-5, 1e-4, 1e-3, 1e-2)
+DELAYS = (1, 2, 5, 10)  # samples
+LOSSES = (0.01, 0.05, 0.1, 0.3)
+THRESHOLDS = (1e-4, 1e-3, 1e-2)
+
+
+@dataclass(frozen=True)
+class MarginSettings:
+    """What ``run_margins`` varies and how it classifies (defaults: the shipped study)."""
+
+    cases: tuple[str, ...] = ("case1", "case2")
+    t1: float = 30.0
+    period: float = 1e-4
+    periods: tuple[float, ...] = PERIODS
+    noises: tuple[float, ...] = NOISES
+    delays: tuple[int, ...] = DELAYS
+    losses: tuple[float, ...] = LOSSES
+    thresholds: tuple[float, ...] = THRESHOLDS
+    settle: float = 10.0
+    tolerance: float = 0.05
+    max_steps: int = 300_000
+    seed: int = 0
+
+
+def _classify(result, settle: float, tolerance: float) -> tuple[str, float]:
+    """(class, max |x_i - x_d| after ``settle`` s over the solution, NaN if the run stopped before)."""
+    if result.status != "success":
+        return result.status, float("nan")
+    window = result.extrema.window_max("dx", result.t, result.dx, settle) if result.extrema else None
+    err = float(np.max(window)) if window is not None else float(np.abs(result.dx[result.t >= settle]).max())
+    return ("tracks" if err <= tolerance else "bounded"), err
+
+
+def run_margins(out: str | Path, settings: MarginSettings = MarginSettings(), progress=print) -> Path:
+    """Run the margins study into ``out``: ``margins.csv``, ``margins.json``, ``margins.md``, ``margins.png``."""
+    from ..cases.paper import CASES
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    solver = SolverOptions(max_steps=settings.max_steps)
+    controller = Scheme1(alpha_dot="filtered")
+    rows = []
+    start = time.perf_counter()
+    for case in settings.cases:
+        problem = CASES[case]()
+        base = Implementation(sample_period=settings.period, seed=settings.seed)
+        plans: list[tuple[str, float, Implementation | None]] = [("continuous", 0.0, None)]
+        plans += [("sample_period", T, Implementation(sample_period=T)) for T in settings.periods]
+        plans += [("noise_std", s, _with(base, noise_x=s, noise_v=s)) for s in settings.noises]
+        plans += [("delay_samples", d, _with(base, delay=d * settings.period)) for d in settings.delays]
+        plans += [("loss", p, _with(base, loss=p)) for p in settings.losses]
+        plans += [("event_threshold", 0.0, base)]
+        plans += [("event_threshold", c, _with(base, trigger="event", trigger_c0=c)) for c in settings.thresholds]
+        for margin, value, impl in plans:
+            t = time.perf_counter()
+            result = simulate(problem, controller, t1=settings.t1, solver=solver, implementation=impl)
+            cls, err = _classify(result, settings.settle, settings.tolerance)
+            samples = result.stats.get("samples", 0)
+            sent = result.stats.get("transmissions", 0)
+            rows.append(
+                {
+                    "case": case,
+                    "margin": margin,
+                    "value": value,
+                    "class": cls,
+                    "max_dx_after_settle": err,
+                    "t_final": result.stats["t_final"],
+                    "failing_agent": result.stats.get("failing_agent") or 0,
+                    "samples": samples,
+                    "transmissions": sent,
+                    "transmissions_per_agent_sample": sent / (samples * problem.n) if samples else float("nan"),
+                    "steps": result.stats["steps"],
+                    "seconds": time.perf_counter() - t,
+                    "message": result.message,
+                }
+            )
+            if progress:
+                progress(f"{case} {margin} = {value:g}: {cls} (t = {result.stats['t_final']:.4g} s)")
+    elapsed = time.perf_counter() - start
+    _write(out, rows, settings, elapsed)
+    return out
+
+
+def _with(impl: Implementation, **changes) -> Implementation:
+    from dataclasses import replace
+
+    return replace(impl, **changes)
+
+
+def _write(out: Path, rows: list[dict], settings: MarginSettings, elapsed: float) -> None:
+    import csv
+
+    from ..plotting.studies import margins_figure
+
+    names = list(rows[0])
+    with (out / "margins.csv").open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, names)
+        writer.writeheader()
+        writer.writerows(rows)
+    (out / "margins.json").write_text(json.dumps({"settings": settings.__dict__, "rows": rows}, indent=2) + "\n")
+    margins_figure(rows, settings).savefig(out / "margins.png", dpi=120)
+    lines = [
+        "# Implementation margins of Scheme 1 (paper's gains, filtered alpha-dot)",
+        "",
+        f"Horizon {settings.t1:g} s; tracks: max |x_i - x_d| after {settings.settle:g} s <= {settings.tolerance:g} "
+        f"over every accepted step; base implementation: T = {settings.period:g} s, nothing else; step cap "
+        f"{settings.max_steps:,} per run. Wall time {elapsed:.1f} s. Produced by `mascot margins`.",
+        "",
+        "| case | margin | value | class | max dx after settle | t_final (s) | failing follower | broadcasts "
+        "per follower and sample |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        err = "" if np.isnan(r["max_dx_after_settle"]) else f"{r['max_dx_after_settle']:.3g}"
+        rate = r["transmissions_per_agent_sample"]
+        lines.append(
+            f"| {r['case']} | {r['margin']} | {r['value']:g} | {r['class']} | {err} | {r['t_final']:.4g} | "
+            f"{r['failing_agent'] or ''} | {'' if np.isnan(rate) else f'{rate:.3f}'} |"
+        )
+    (out / "margins.md").write_text("\n".join(lines) + "\n")
