@@ -6,11 +6,13 @@ Run by hand: ``python bench/sampled.py [--repeat N]``. Rows:
    continuous filtered run over 30 s. With the paper's gains the sampled run escapes at about
    0.25 s, so this row says what a user pays, not what a sample costs;
 2. the cost of the sample loop on a run that survives: Case 1 over 0.2 s at T = 1e-5 s (20,000
-   samples, the plant restarted at every one) against the continuous filtered run over 0.2 s.
+   samples, the plant restarted at every one) against the continuous filtered run over 0.2 s;
+3. a run of 30,000 samples that reaches t1: Case 1 over 30 s at T = 1 ms with the margins
+   study's reduced gains (``mascot.studies.margins.GAINS["reduced"]``), against the continuous
+   run of the same controller.
 
 Each time is the best of ``--repeat`` warm runs (solve time only, compilation excluded), the
-two alternated. Then the cost of 30,000 samples at row 2's cost per sample, against row 1's
-continuous run; the last line is ``ratio: <sampled / continuous of row 1>``.
+two alternated. The last line is ``ratio: <sampled / continuous of row 3>``.
 """
 
 from __future__ import annotations
@@ -26,12 +28,18 @@ def main() -> None:
 
     import mascot
     from mascot.simulation.implementation import Implementation
+    from mascot.studies.margins import GAINS
 
     problem = mascot.case1()
-    controller = mascot.Scheme1(alpha_dot="filtered")
+    paper = mascot.Scheme1(alpha_dot="filtered")
+    reduced = mascot.Scheme1(alpha_dot="filtered", **GAINS["reduced"])
     solver = mascot.SolverOptions(rtol=1e-6, atol=1e-9)
     rows = []
-    for label, t1, period in (("Case 1, 30 s, T = 1 ms", 30.0, 1e-3), ("Case 1, 0.2 s, T = 1e-5 s", 0.2, 1e-5)):
+    for label, controller, t1, period in (
+        ("Case 1, 30 s, T = 1 ms", paper, 30.0, 1e-3),
+        ("Case 1, 0.2 s, T = 1e-5 s", paper, 0.2, 1e-5),
+        ("reduced gains, 30 s, 1 ms", reduced, 30.0, 1e-3),
+    ):
         sampled = Implementation(sample_period=period)
         best = {"continuous": float("inf"), "sampled": float("inf")}
         runs = {}
@@ -55,12 +63,8 @@ def main() -> None:
                 + (f"{1e6 * best[kind] / r.stats['samples']:>9.2f}" if r.stats.get("samples") else f"{'':>9}")
             )
         print(f"{label:<28} sampled / continuous: {best['sampled'] / best['continuous']:.3f}")
-    # What 30,000 samples cost at the measured cost per sample of row 2, against row 1's continuous run.
-    per_sample = rows[1][1]["sampled"] / rows[1][2]["sampled"].stats["samples"]
-    print(f"30,000 samples at {1e6 * per_sample:.2f} us each: {30_000 * per_sample:.3f} s, "
-          f"{30_000 * per_sample / rows[0][1]['continuous']:.3f} x the continuous 30 s run")  # fmt: skip
-    first = rows[0][1]
-    print(f"ratio: {first['sampled'] / first['continuous']:.4f}")
+    last = rows[2][1]
+    print(f"ratio: {last['sampled'] / last['continuous']:.4f}")
 
 
 if __name__ == "__main__":

@@ -225,3 +225,28 @@ def test_generator_is_uniform_and_normal():
     assert abs(u.mean() - 0.5) < 0.01 and u.min() >= 0 and u.max() < 1
     z = np.array([normal01(3, 1, k, 0) for k in range(20000)])
     assert abs(z.mean()) < 0.03 and abs(z.std() - 1) < 0.03
+
+
+def test_margins_study_writes_its_table_and_figure(tmp_path):
+    from mascot.studies.margins import MarginSettings, run_margins
+
+    settings = MarginSettings(
+        cases=("case1",), gains=("reduced",), t1=4.0, settle=3.0, periods=(1e-3, 0.1), noises=(1e-4,), delays=(2,),
+        losses=(0.1,), thresholds=(1e-3,),
+    )  # fmt: skip
+    out = run_margins(tmp_path / "m", settings, progress=None)
+    text = (out / "margins.md").read_text()
+    assert (out / "margins.png").stat().st_size > 10_000
+    lines = [line for line in text.splitlines() if line.startswith("| case1")]
+    # continuous, two periods, one noise, one delay, one loss, periodic and one threshold.
+    assert len(lines) == 8
+    assert "| case1 | reduced | sample_period | 0.001 | bounded |" in text
+    assert "| case1 | reduced | sample_period | 0.1 | escaped |" in text
+
+
+def test_margins_command_rejects_an_unknown_case(capsys):
+    from mascot.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["margins", "--out", "x", "--cases", "case9"])
+    assert "unknown case 'case9'" in capsys.readouterr().err

@@ -170,12 +170,26 @@ def run_scenario(
         "solver_stats": result.stats,
         "solver": {"method": scenario.solver.method, "rtol": scenario.solver.rtol, "atol": scenario.solver.atol},
         "verification": None if result.verification is None else result.verification.to_dict(),
+        "implementation": _implementation_report(scenario.implementation, result),
         "figures": [p.name for p in figures],
     }
     (out / "metrics.json").write_text(json.dumps(report, indent=2) + "\n")
     result.to_netcdf(out / "results.nc")
     (out / "summary.md").write_text(summary_markdown(report))
     return report
+
+
+def _implementation_report(implementation, result) -> dict | None:
+    """What a digital run did: its settings, samples and broadcasts per follower (None when continuous)."""
+    if not implementation.sampled or result.sampled is None:
+        return None
+    samples = int(result.stats["samples"])
+    return {
+        "settings": implementation.describe(),
+        "samples": samples,
+        "transmissions": [int(k) for k in result.sampled.transmissions],
+        "broadcast_fraction": float(result.sampled.transmissions.sum() / max(1, samples * result.n_agents)),
+    }
 
 
 def _sha256(text: str) -> str:
@@ -314,6 +328,15 @@ def summary_markdown(report: dict) -> str:
         f"{report['solver_stats']['steps']} steps{tolerances}, solve {report['solver_stats']['solve_time_s']:.3f} s.",
         "",
     ]
+    digital = report.get("implementation")
+    if digital:
+        settings = ", ".join(f"{k.removeprefix('implementation_')} {v}" for k, v in digital["settings"].items())
+        lines += [
+            f"Digital implementation ({settings}): {digital['samples']:,} samples; broadcasts per follower "
+            f"{', '.join(f'{k:,}' for k in digital['transmissions'])} "
+            f"({100 * digital['broadcast_fraction']:.1f} % of the samples).",
+            "",
+        ]
     if check:
         verdict = "confirmed" if check["converged"] else "**NOT confirmed** (unconverged)"
         lines += [

@@ -246,7 +246,8 @@ def build_parser() -> argparse.ArgumentParser:
     margins.add_argument("--out", type=Path, required=True, help="output folder")
     margins.add_argument("--cases", type=_names, default=("case1", "case2"), help="comma-separated cases")
     margins.add_argument("--t1", type=float, default=30.0, help="horizon (s)")
-    margins.add_argument("--period", type=float, default=1e-4, help="base sample period T (s) of the other margins")
+    margins.add_argument("--period", type=float, default=1e-3, help="base sample period T (s) of the other margins")
+    margins.add_argument("--gains", type=_gain_sets, default=("paper", "reduced"), help="gain sets: paper,reduced")
     margins.add_argument("--periods", type=_numbers, default=None, help="sample periods to try, e.g. 1e-4,1e-3")
     margins.add_argument("--max-steps", type=int, default=300_000, help="step cap of each run")
     return parser
@@ -259,6 +260,16 @@ def _names(text: str) -> tuple[str, ...]:
     for name in names:
         if name not in CASES:
             raise argparse.ArgumentTypeError(f"unknown case {name!r}; choose from {', '.join(CASES)}")
+    return names
+
+
+def _gain_sets(text: str) -> tuple[str, ...]:
+    from .studies.margins import GAINS
+
+    names = tuple(part.strip() for part in text.split(",") if part.strip())
+    for name in names:
+        if name not in GAINS:
+            raise argparse.ArgumentTypeError(f"unknown gain set {name!r}; choose from {', '.join(GAINS)}")
     return names
 
 
@@ -278,7 +289,12 @@ def _margins(args) -> int:
     if args.max_steps < 1:
         raise ValueError(f"--max-steps: expected a positive integer, got {args.max_steps}")
     settings = MarginSettings(
-        cases=args.cases, t1=args.t1, period=args.period, periods=args.periods or PERIODS, max_steps=args.max_steps
+        cases=args.cases,
+        gains=args.gains,
+        t1=args.t1,
+        period=args.period,
+        periods=args.periods or PERIODS,
+        max_steps=args.max_steps,
     )
     prepare_output(args.out)
     out = run_margins(args.out, settings, progress=lambda line: print(line, flush=True))

@@ -41,7 +41,7 @@ __all__ = [
     "shipped_text",
 ]
 
-BUILTIN = ("case1", "case2", "case1-per-agent-faults")
+BUILTIN = ("case1", "case2", "case1-per-agent-faults", "case1-digital")
 # The built-in scenarios that are the paper's own cases (its figure numbers and titles apply).
 PAPER_CASES = ("case1", "case2")
 MAX_TEXT = 1_000_000
@@ -501,6 +501,24 @@ def template_text() -> str:
         solver.append(_commented(tomli_w.dumps({f.name: value}).strip(), meta.doc))
     text = text.replace("{fault_doc}", "\n".join(lines)).replace("{controller}", "\n".join(section + [""] + tables))
     text = text.replace("{solver}", "\n".join(solver))
+    impl = [
+        "# A digital, networked controller (leave out for the ideal continuous loop, as in the paper).",
+        "# Settings per agent take a number or one per agent; alpha_dot must not be 'exact' with T > 0.",
+        "# [implementation]",
+    ]
+    for f, meta in params_of(Implementation):
+        value = default_of(f)
+        value = np.asarray(value).tolist() if not isinstance(value, str) else value
+        impl.append("# " + _commented(tomli_w.dumps({f.name: value}).strip(), meta.doc))
+    impl += [
+        '# One link\'s own delay and loss (followers from 0; sender may be "leader"):',
+        "# [[implementation.link]]",
+        "# receiver = 1",
+        "# sender = 0",
+        "# delay = 0.002",
+        "# loss = 0.1",
+    ]
+    text = text.replace("{implementation}", "\n".join(impl))
     for slot, registry in (("{builder_doc}", GRAPH_BUILDERS), ("{leader_doc}", LEADERS)):
         rows = []
         for key, spec in registry.items():

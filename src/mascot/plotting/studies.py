@@ -143,26 +143,29 @@ _CLASS_MARKERS = {"tracks": ("o", "tab:green"), "bounded": ("s", "tab:orange")}
 def margins_figure(rows: list[dict], settings) -> Figure:
     """One panel per margin: how long each run lasted (top) and its error after the settling time (bottom)."""
     fig = Figure(figsize=(17, 6.5), layout="constrained")
-    axes = fig.subplots(2, len(MARGIN_PANELS), squeeze=False)
-    cases = list(dict.fromkeys(r["case"] for r in rows))
-    styles = ("-", "--", ":")
+    axes = fig.subplots(2, len(MARGIN_PANELS), squeeze=False, sharex="col")
+    cases = list(dict.fromkeys((r["case"], r["gains"]) for r in rows))
+    styles = ("-", "--", ":", "-.")
     for col, (margin, label, log) in enumerate(MARGIN_PANELS):
         top, bottom = axes[0, col], axes[1, col]
-        for c, case in enumerate(cases):
-            picked = sorted((r for r in rows if r["case"] == case and r["margin"] == margin), key=lambda r: r["value"])
+        for c, (case, gains) in enumerate(cases):
+            mine = [r for r in rows if r["case"] == case and r["gains"] == gains]
+            name = f"{case}, {gains} gains"
+            picked = sorted((r for r in mine if r["margin"] == margin), key=lambda r: r["value"])
             if not picked:
                 continue
             values = np.array([r["value"] for r in picked])
-            top.plot(values, [r["t_final"] for r in picked], styles[c % 3], color="0.4", label=case)
+            top.plot(values, [r["t_final"] for r in picked], styles[c % 4], color=f"C{c}", label=name)
             for r in picked:
                 marker, colour = _CLASS_MARKERS.get(r["class"], ("x", "tab:red"))
                 top.plot(r["value"], r["t_final"], marker, color=colour, markersize=7)
             err = np.array([r["max_dx_after_settle"] for r in picked], dtype=float)
-            bottom.plot(values, err, styles[c % 3] + "o", color="0.3", label=case)
-            continuous = [r for r in rows if r["case"] == case and r["margin"] == "continuous"]
+            if np.isfinite(err).any():
+                bottom.plot(values, err, styles[c % 4] + "o", color=f"C{c}", label=name)
+            continuous = [r for r in mine if r["margin"] == "continuous"]
             if continuous and np.isfinite(continuous[0]["max_dx_after_settle"]):
-                bottom.axhline(continuous[0]["max_dx_after_settle"], color="tab:blue", ls=styles[c % 3], lw=0.8,
-                               label=f"{case} continuous")  # fmt: skip
+                bottom.axhline(continuous[0]["max_dx_after_settle"], color=f"C{c}", ls=":", lw=0.8,
+                               label=f"{name}, continuous")  # fmt: skip
         if log:
             top.set_xscale("log")
             bottom.set_xscale("log")
@@ -171,7 +174,8 @@ def margins_figure(rows: list[dict], settings) -> Figure:
         top.set_ylabel("t reached (s)" if col == 0 else "")
         bottom.set_ylabel(f"max |x_i - x_d| after {settings.settle:g} s" if col == 0 else "")
         bottom.set_xlabel(label)
-        bottom.set_yscale("log")
+        if bottom.has_data():
+            bottom.set_yscale("log")
         top.axhline(settings.t1, color="0.7", lw=0.8)
         top.legend(fontsize=7, loc="lower left")
         if bottom.has_data():
@@ -179,7 +183,7 @@ def margins_figure(rows: list[dict], settings) -> Figure:
         else:
             bottom.text(0.5, 0.5, "no run reached t1", ha="center", va="center", transform=bottom.transAxes)
     fig.suptitle(
-        f"Scheme 1 (paper's gains, filtered alpha-dot) built digitally: base T = {settings.period:g} s. "
+        f"Scheme 1 (filtered alpha-dot) built digitally: base T = {settings.period:g} s. "
         "Markers: green tracks, orange bounded, red x stopped (escaped, diverged or step cap)"
     )
     return fig

@@ -1,8 +1,11 @@
 """Implementation margins: what of the paper's controller survives a digital, networked build.
 
-For each case, Scheme 1 with the paper's gains and filtered alpha-dot (the exact one needs
-derivatives no sensor gives) is run continuous (the reference) and then sampled, varying one
-setting at a time from a base implementation (sample period ``period``, nothing else):
+For each case and gain set, Scheme 1 with filtered alpha-dot (the exact one needs derivatives
+no sensor gives) is run continuous (the reference) and then sampled, varying one setting at a
+time from a base implementation (sample period ``period``, nothing else). Gain sets: ``paper``
+(the paper's, eq. (25)-(42)) and ``reduced`` (rho1 = 3, rho2 = 10, gamma = 1, eta = 20, tau =
+0.05: the first of a 72-point grid over rho1, rho2, gamma, eta, tau that reached t1 on Case 1 at
+T = 1 ms with the smallest error). Margins:
 
 - the sample period T;
 - the noise std on x and v (normal, seeded);
@@ -17,6 +20,7 @@ tracking; otherwise its status (``escaped``, ``diverged``, ``max_steps``...).
 
 from __future__ import annotations
 
+import itertools
 import json
 import time
 from dataclasses import dataclass
@@ -37,13 +41,22 @@ LOSSES = (0.01, 0.05, 0.1, 0.3)
 THRESHOLDS = (1e-4, 1e-3, 1e-2)
 
 
+GAINS = {
+    "paper": {},
+    "reduced": {"rho1": 3.0, "rho2": 10.0, "gamma1": 1.0, "gamma2": 1.0, "eta1": 20.0, "eta2": 20.0, "tau": 0.05},
+}
+# The continuous reference of Case 1 with filtered alpha-dot takes about 334,000 steps.
+REFERENCE_MAX_STEPS = 2_000_000
+
+
 @dataclass(frozen=True)
 class MarginSettings:
     """What ``run_margins`` varies and how it classifies (defaults: the shipped study)."""
 
     cases: tuple[str, ...] = ("case1", "case2")
+    gains: tuple[str, ...] = ("paper", "reduced")
     t1: float = 30.0
-    period: float = 1e-4
+    period: float = 1e-3
     periods: tuple[float, ...] = PERIODS
     noises: tuple[float, ...] = NOISES
     delays: tuple[int, ...] = DELAYS
@@ -70,12 +83,11 @@ def run_margins(out: str | Path, settings: MarginSettings = MarginSettings(), pr
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    solver = SolverOptions(max_steps=settings.max_steps)
-    controller = Scheme1(alpha_dot="filtered")
     rows = []
     start = time.perf_counter()
-    for case in settings.cases:
+    for case, gains in itertools.product(settings.cases, settings.gains):
         problem = CASES[case]()
+        controller = Scheme1(alpha_dot="filtered", **GAINS[gains])
         base = Implementation(sample_period=settings.period, seed=settings.seed)
         plans: list[tuple[str, float, Implementation | None]] = [("continuous", 0.0, None)]
         plans += [("sample_period", T, Implementation(sample_period=T)) for T in settings.periods]
@@ -86,6 +98,8 @@ def run_margins(out: str | Path, settings: MarginSettings = MarginSettings(), pr
         plans += [("event_threshold", c, _with(base, trigger="event", trigger_c0=c)) for c in settings.thresholds]
         for margin, value, impl in plans:
             t = time.perf_counter()
+            cap = REFERENCE_MAX_STEPS if impl is None else settings.max_steps
+            solver = SolverOptions(max_steps=cap)
             result = simulate(problem, controller, t1=settings.t1, solver=solver, implementation=impl)
             cls, err = _classify(result, settings.settle, settings.tolerance)
             samples = result.stats.get("samples", 0)
@@ -93,6 +107,7 @@ def run_margins(out: str | Path, settings: MarginSettings = MarginSettings(), pr
             rows.append(
                 {
                     "case": case,
+                    "gains": gains,
                     "margin": margin,
                     "value": value,
                     "class": cls,
@@ -102,13 +117,14 @@ def run_margins(out: str | Path, settings: MarginSettings = MarginSettings(), pr
                     "samples": samples,
                     "transmissions": sent,
                     "transmissions_per_agent_sample": sent / (samples * problem.n) if samples else float("nan"),
+                    "peak_u": float(np.max(result.extrema.peak["u"])) if result.extrema else float("nan"),
                     "steps": result.stats["steps"],
                     "seconds": time.perf_counter() - t,
                     "message": result.message,
                 }
             )
             if progress:
-                progress(f"{case} {margin} = {value:g}: {cls} (t = {result.stats['t_final']:.4g} s)")
+                progress(f"{case} {gains} {margin} = {value:g}: {cls} (t = {result.stats['t_final']:.4g} s)")
     elapsed = time.perf_counter() - start
     _write(out, rows, settings, elapsed)
     return out
@@ -133,21 +149,24 @@ def _write(out: Path, rows: list[dict], settings: MarginSettings, elapsed: float
     (out / "margins.json").write_text(json.dumps({"settings": settings.__dict__, "rows": rows}, indent=2) + "\n")
     margins_figure(rows, settings).savefig(out / "margins.png", dpi=120)
     lines = [
-        "# Implementation margins of Scheme 1 (paper's gains, filtered alpha-dot)",
+        "# Implementation margins of Scheme 1 (filtered alpha-dot)",
         "",
         f"Horizon {settings.t1:g} s; tracks: max |x_i - x_d| after {settings.settle:g} s <= {settings.tolerance:g} "
         f"over every accepted step; base implementation: T = {settings.period:g} s, nothing else; step cap "
-        f"{settings.max_steps:,} per run. Wall time {elapsed:.1f} s. Produced by `mascot margins`.",
+        f"{settings.max_steps:,} per sampled run ({REFERENCE_MAX_STEPS:,} for the continuous one). Gains: paper "
+        "= eq. (25)-(42)'s; reduced = rho1 3, rho2 10, gamma 1, eta 20, tau 0.05. Wall time "
+        f"{elapsed:.1f} s. Produced by `mascot margins`.",
         "",
-        "| case | margin | value | class | max dx after settle | t_final (s) | failing follower | broadcasts "
-        "per follower and sample |",
-        "|---|---|---|---|---|---|---|---|",
+        "| case | gains | margin | value | class | max dx after settle | t_final (s) | peak abs u | failing follower "
+        "| broadcasts per follower and sample |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         err = "" if np.isnan(r["max_dx_after_settle"]) else f"{r['max_dx_after_settle']:.3g}"
         rate = r["transmissions_per_agent_sample"]
         lines.append(
-            f"| {r['case']} | {r['margin']} | {r['value']:g} | {r['class']} | {err} | {r['t_final']:.4g} | "
-            f"{r['failing_agent'] or ''} | {'' if np.isnan(rate) else f'{rate:.3f}'} |"
+            f"| {r['case']} | {r['gains']} | {r['margin']} | {r['value']:g} | {r['class']} | {err} | "
+            f"{r['t_final']:.4g} | {r['peak_u']:.3g} | {r['failing_agent'] or ''} | "
+            f"{'' if np.isnan(rate) else f'{rate:.3f}'} |"
         )
     (out / "margins.md").write_text("\n".join(lines) + "\n")
