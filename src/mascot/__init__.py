@@ -23,7 +23,15 @@ from .control import (
     nussbaum,
 )
 from .problem import Agents, DeadZone, Graph, Leader, NoFault, Problem
-from .simulation import SimulationError, SimulationResult, SolverOptions, simulate, simulate_batch
+from .simulation import (
+    Implementation,
+    Link,
+    SimulationError,
+    SimulationResult,
+    SolverOptions,
+    simulate,
+    simulate_batch,
+)
 
 __version__ = "0.1.0"
 
@@ -63,6 +71,8 @@ __all__ = [
     "SimulationError",
     "SimulationResult",
     "SolverOptions",
+    "Implementation",
+    "Link",
     "case1",
     "case2",
     "compare",

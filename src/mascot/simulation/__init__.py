@@ -1,6 +1,7 @@
 """The simulator: one entry point, ``simulate``, its batched form, and the result they return."""
 
 from .batch import BatchResult, simulate_batch
+from .implementation import Implementation, Link, SampledData
 from .result import SIGNAL_UNITS, Extrema, SimulationError, SimulationResult, Verification
 from .simulate import SolverOptions, simulate
 
@@ -8,6 +9,9 @@ __all__ = [
     "SIGNAL_UNITS",
     "BatchResult",
     "Extrema",
+    "Implementation",
+    "Link",
+    "SampledData",
     "SimulationError",
     "SimulationResult",
     "SolverOptions",

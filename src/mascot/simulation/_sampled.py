@@ -127,8 +127,11 @@ def measure_and_communicate(k, tk, y, plant, S):
                     S.lead[r, e - n_edges] = S.buf_lead[ms, r]
 
 
-def run_sampled(y, fy, st, t1, grid, out, p, tab, rtol, atol, max_steps, max_abs, counters, mon):
-    """Every sample from S.progress[0] on: measure, communicate, run the controller, hold u, integrate."""
+def run_sampled(y, fy, st, t1, k_stop, grid, out, p, tab, rtol, atol, max_steps, max_abs, counters, mon):
+    """Samples S.progress[0] to k_stop - 1: measure, communicate, run the controller, hold u, integrate.
+
+    Returns RUNNING when it paused at k_stop (call again to resume), else the final status.
+    """
     plant, q, work, S = p
     n = plant.n
     size = y.size
@@ -139,8 +142,9 @@ def run_sampled(y, fy, st, t1, grid, out, p, tab, rtol, atol, max_steps, max_abs
     previous = mon[10]
     period = S.period
     status = RUNNING  # noqa: F821
+    finished = False
     gr = S.progress[1]
-    for k in range(S.progress[0], S.n_samples):
+    for k in range(S.progress[0], min(S.n_samples, k_stop)):
         tk = S.t0 + k * period
         t_next = S.t0 + (k + 1) * period
         last = k == S.n_samples - 1 or t_next >= t1
@@ -199,7 +203,11 @@ def run_sampled(y, fy, st, t1, grid, out, p, tab, rtol, atol, max_steps, max_abs
             st[ST_STATUS] = status  # noqa: F821
             break
         if last:
+            finished = True
             break
+    if status == SUCCESS and not finished:  # noqa: F821
+        status = RUNNING  # noqa: F821  (paused at k_stop, not at t1)
+        st[ST_STATUS] = RUNNING  # noqa: F821
     return status
 
 

@@ -313,9 +313,13 @@ class SimulationResult:
         return path
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write a long-format CSV: one row per time and agent, one column per signal."""
+        """Write a long-format CSV: one row per time and agent, one column per signal (a sampled
+        run's per-edge and per-sample records are in the NetCDF export only)."""
         path = Path(path)
-        self.to_xarray().to_dataframe().to_csv(path)
+        ds = self.to_xarray()
+        names = [name for name, var in ds.data_vars.items() if var.dims == ("time", "agent")]
+        ds = ds[names]
+        ds.drop_vars([c for c in ds.coords if c not in ("time", "agent")]).to_dataframe().to_csv(path)
         return path
 
 

@@ -208,10 +208,10 @@ def simulate(
         # The extrema are those of the held input from the first sample on, not of u(t0) unsampled.
         run.mon[2][0] = 0.0
         run.mon[3][:] = 0.0
-        held = (run.y, run.fy, run.st, t1, grid, run.out, run.p, tab, solver.rtol, solver.atol,
+        held = (run.y, run.fy, run.st, t1, 0, grid, run.out, run.p, tab, solver.rtol, solver.atol,
                 int(solver.max_steps), solver.max_abs_state, run.counters, run.mon)  # fmt: skip
         # A call with no samples compiles the sample loop, so the compile time is reported apart.
-        kernels.run_sampled(*held[:6], (*held[6][:3], sampler._replace(n_samples=0)), *held[7:])
+        kernels.run_sampled(*held)
     else:
         # A zero-length call compiles the solver for this plant, so the compile time is reported apart.
         kernels.advance(run.y, run.fy, run.st, t0, t0, *args)
@@ -222,7 +222,18 @@ def simulate(
     if not run.finite:
         run.st[_solver.ST_STATUS] = NON_FINITE
     elif sampled:
-        kernels.run_sampled(*held)
+        # Paused every 2 % of the samples for a progress bar (the same samples and steps either way).
+        count = sampler.n_samples
+        stops = np.unique(np.linspace(0, count, 51).astype(np.int64)[1:]) if progress else np.array([count])
+        bar = _progress_bar(t1 - t0, problem, controller) if progress else None
+        for k_stop in stops:
+            status = kernels.run_sampled(*held[:4], int(k_stop), *held[5:])
+            if bar is not None:
+                bar.update(min(run.st[_solver.ST_T], t1) - t0 - bar.n)
+            if status != _solver.RUNNING:
+                break
+        if bar is not None:
+            bar.close()
     else:
         pauses = np.linspace(t0, t1, 51)[1:] if progress else np.array([t1])
         bar = _progress_bar(t1 - t0, problem, controller) if progress else None

@@ -4,8 +4,8 @@ For each case and gain set, Scheme 1 with filtered alpha-dot (the exact one need
 no sensor gives) is run continuous (the reference) and then sampled, varying one setting at a
 time from a base implementation (sample period ``period``, nothing else). Gain sets: ``paper``
 (the paper's, eq. (25)-(42)) and ``reduced`` (rho1 = 3, rho2 = 10, gamma = 1, eta = 20, tau =
-0.05: the first of a 72-point grid over rho1, rho2, gamma, eta, tau that reached t1 on Case 1 at
-T = 1 ms with the smallest error). Margins:
+0.05: of the 72-point grid of ``examples/gain_grid.py`` over rho1, rho2, gamma, eta, tau, the run
+with the smallest error among those that reach 30 s on Case 1 at T = 1 ms). Margins:
 
 - the sample period T;
 - the noise std on x and v (normal, seeded);
@@ -15,7 +15,8 @@ T = 1 ms with the smallest error). Margins:
 
 Each run is classified as in the direction study: ``tracks`` when it reaches t1 with max |x_i -
 x_d| after ``settle`` seconds at most ``tolerance``; ``bounded`` when it reaches t1 without
-tracking; otherwise its status (``escaped``, ``diverged``, ``max_steps``...).
+tracking (``reached_t1`` when t1 <= settle); otherwise its status (``escaped``, ``diverged``,
+``max_steps``...).
 """
 
 from __future__ import annotations
@@ -72,6 +73,8 @@ def _classify(result, settle: float, tolerance: float) -> tuple[str, float]:
     """(class, max |x_i - x_d| after ``settle`` s over the solution, NaN if the run stopped before)."""
     if result.status != "success":
         return result.status, float("nan")
+    if result.t[-1] <= settle:
+        return "reached_t1", float("nan")  # a horizon too short to judge tracking
     window = result.extrema.window_max("dx", result.t, result.dx, settle) if result.extrema else None
     err = float(np.max(window)) if window is not None else float(np.abs(result.dx[result.t >= settle]).max())
     return ("tracks" if err <= tolerance else "bounded"), err
