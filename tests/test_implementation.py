@@ -85,15 +85,16 @@ def test_delayed_leader_is_the_analytic_delayed_signal(case1):
     np.testing.assert_allclose(xd_received[:-1, 0], expected[:-1], rtol=0, atol=1e-12)
 
 
-def test_loss_rate_is_within_a_binomial_interval(case1):
+def test_measured_loss_rate_is_within_a_binomial_interval(case1):
     p = 0.3
     run = mascot.simulate(case1, FILTERED, t1=T1, implementation=Implementation(sample_period=1e-4, loss=p, seed=11))
-    # Count arrivals through the receivers' held values: a lost message leaves the value unchanged.
     assert run.status == "success"
-    draws = np.array([uniform01(11, 3, m, e) for m in range(run.stats["samples"]) for e in range(7)])
-    lost = np.mean(draws < p)
-    sigma = math.sqrt(p * (1 - p) / draws.size)
-    assert abs(lost - p) < 2.576 * sigma
+    s = run.sampled
+    # 3 edges and 4 leader links, every message due (no delay, periodic): 7 x 2,000 messages.
+    assert int(s.messages_due.sum()) == 7 * run.stats["samples"]
+    sigma = math.sqrt(p * (1 - p) / s.messages_due.sum())
+    assert abs(s.loss_rate() - p) < 2.576 * sigma  # the binomial 99 % interval
+    assert s.messages_arrived.min() > 0 and np.all(s.messages_arrived < s.messages_due)
 
 
 def test_noise_is_seeded(case1):

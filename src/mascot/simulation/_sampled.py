@@ -116,9 +116,12 @@ def measure_and_communicate(k, tk, y, plant, S):
             arrived = S.buf_sent[ms, j]
         else:
             arrived = True
+        if arrived:
+            S.due[e] += 1
         if arrived and S.loss[e] > 0.0:
             arrived = uniform01(S.seed, STREAM_LOSS, m, e) >= S.loss[e]
         if arrived:
+            S.arrived[e] += 1
             if e < n_edges:
                 S.x_nb[e] = S.buf_x[ms, j]
                 S.v_nb[e] = S.buf_v[ms, j]

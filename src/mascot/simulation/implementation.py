@@ -37,7 +37,15 @@ WHOLE_SAMPLES = 1e-9
 class Link:
     """One link's own delay and loss: what ``receiver`` hears of ``sender`` (followers from 0, or "leader").
 
-    A ``None`` field takes the ``Implementation``'s value for every link.
+    Parameters
+    ----------
+    receiver : int
+        The follower that receives (from 0).
+    sender : int or "leader"
+        The neighbour it hears (an edge of the graph), or the leader.
+    delay, loss : float or None
+        This link's delay (s, whole samples) and loss probability; None takes the
+        ``Implementation``'s value.
     """
 
     receiver: int
@@ -83,6 +91,32 @@ class Implementation:
     + trigger_sigma |x_j| (x^_j: its last broadcast value), so a zero threshold broadcasts at
     every sample; the leader broadcasts at every sample. Before a link's first message arrives
     the receiver holds the sender's value at t0.
+
+    Parameters
+    ----------
+    sample_period : float
+        T (s); 0 is the continuous, ideal loop (and then every other setting must be off).
+    discretisation : {"euler", "hold"}
+        ``euler``: the controller's states advance by forward Euler at T (what a microcontroller
+        runs); ``hold``: its ODEs are integrated with the sampled inputs held.
+    noise, noise_x, noise_v : str, float or array_like
+        ``normal`` (noise_x, noise_v are the std) or ``uniform`` (they are the bounds) noise on
+        each follower's measured x_i and v_i.
+    seed : int
+        Seed of the noise and of the message losses (a run is reproducible).
+    measurement_quantiser, quantise_x, quantise_v, quantise_network : str, float
+        Quantiser kind (``uniform`` or ``log``) and its step or density for the measured x, v
+        and for every message (0: none).
+    control_quantiser, quantise_u : str, float
+        The same for u.
+    rate_limit : float or array_like
+        r with |u_k - u_(k-1)| <= r T, from u = 0 before the first sample (0: none).
+    delay, loss : float
+        Delay (s, a whole number of samples) and loss probability of every link.
+    trigger, trigger_c0, trigger_c1, trigger_decay, trigger_sigma : str, float
+        ``periodic`` or ``event`` broadcasting, and the event threshold's parts.
+    links : tuple of Link
+        Links with their own delay or loss.
     """
 
     sample_period: float = param(0.0, "controller sample period T (s); 0: the continuous, ideal loop", nonnegative=True)
@@ -304,6 +338,8 @@ class Sampler(NamedTuple):
     # Records: per sample, and per output time (the values held at that time).
     sent: np.ndarray
     transmissions: np.ndarray
+    due: np.ndarray
+    arrived: np.ndarray
     rec_tk: np.ndarray
     rec_u: np.ndarray
     rec_xm: np.ndarray
@@ -385,6 +421,8 @@ def pack_sampler(impl: Implementation, problem, controller, grid: np.ndarray, t0
         v0.copy(),
         np.zeros((count, n), dtype=np.uint8),
         np.zeros(n, dtype=np.int64),
+        np.zeros(n_edges + n, dtype=np.int64),
+        np.zeros(n_edges + n, dtype=np.int64),
         np.full(g, np.nan),
         np.full((g, n), np.nan),
         np.full((g, n), np.nan),
@@ -415,6 +453,10 @@ class SampledData:
     received : dict of str to ndarray
         ``x``, ``v``: shape (T, E), the neighbour's value each receiver held at each output time;
         ``x_d``: shape (T, n), the leader's x_d each follower held.
+    messages_due, messages_arrived : ndarray of int, shape (E + n,)
+        Per link (the graph's edges in the order of ``edges``, then follower i's link to the
+        leader at E + i): messages that were sent and due to arrive (their delay had passed),
+        and those of them not lost.
     """
 
     period: float
@@ -423,6 +465,13 @@ class SampledData:
     transmissions: np.ndarray
     edges: np.ndarray
     received: dict
+    messages_due: np.ndarray
+    messages_arrived: np.ndarray
+
+    def loss_rate(self) -> float:
+        """The fraction of due messages lost, over every link (NaN when none was due)."""
+        due = int(self.messages_due.sum())
+        return float("nan") if due == 0 else 1.0 - int(self.messages_arrived.sum()) / due
 
     def inter_event_times(self, agent: int) -> np.ndarray:
         """Times between consecutive broadcasts of follower ``agent`` (from 0), s."""

@@ -221,7 +221,7 @@ def simulate(
     start = time.perf_counter()
     if not run.finite:
         run.st[_solver.ST_STATUS] = NON_FINITE
-    elif sampled:
+    elif sampler is not None:
         # Paused every 2 % of the samples for a progress bar (the same samples and steps either way).
         count = sampler.n_samples
         stops = np.unique(np.linspace(0, count, 51).astype(np.int64)[1:]) if progress else np.array([count])
@@ -544,6 +544,8 @@ def sampled_record(sampler, problem: Problem, done) -> SampledData:
         sampler.transmissions.copy(),
         np.stack([receivers, indices]).T.astype(np.int64),
         received,
+        sampler.due.copy(),
+        sampler.arrived.copy(),
     )
 
 

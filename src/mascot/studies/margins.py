@@ -26,6 +26,7 @@ import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -42,7 +43,7 @@ LOSSES = (0.01, 0.05, 0.1, 0.3)
 THRESHOLDS = (1e-4, 1e-3, 1e-2)
 
 
-GAINS = {
+GAINS: dict[str, dict[str, Any]] = {
     "paper": {},
     "reduced": {"rho1": 3.0, "rho2": 10.0, "gamma1": 1.0, "gamma2": 1.0, "eta1": 20.0, "eta2": 20.0, "tau": 0.05},
 }
