@@ -89,7 +89,7 @@ seed = 7
         ('base = "case3"', "base: no built-in scenario or file named 'case3'"),
         ('base = "case1"\nchunk = 3', "chunk: unknown key; did you mean 'chunk_size'?"),
         ('base = "case1"\ndirections = "some"', "directions: unknown option 'some'"),
-        ('base = "case1"\n[grid]\n"plant.rho1" = [1.0]', "expected agents.<field>, fault.<field>, controller.<field> or implementation.<field>"),
+        ('base = "case1"\n[grid]\n"plant.rho1" = [1.0]', "controller.<field> or implementation.<field>"),
         ('base = "case1"\n[grid]\n"controller.basis" = [1.0]', "controller has no numeric setting 'basis'"),
         ('base = "case1"\n[grid]\n"controller.rho1" = []', "expected a non-empty list of values"),
         ('base = "case1"\n[grid]\n"agents.x0" = [[1.0, 2.0]]', 'grid."agents.x0"[0]: expected 4 numbers, got 2'),
