@@ -250,6 +250,7 @@ def build_parser() -> argparse.ArgumentParser:
     margins.add_argument("--gains", type=_gain_sets, default=("paper", "reduced"), help="gain sets: paper,reduced")
     margins.add_argument("--periods", type=_numbers, default=None, help="sample periods to try, e.g. 1e-4,1e-3")
     margins.add_argument("--max-steps", type=int, default=300_000, help="step cap of each run")
+    margins.add_argument("--no-verify", action="store_true", help="skip the re-runs at rtol and atol / 100")
     return parser
 
 
@@ -295,6 +296,7 @@ def _margins(args) -> int:
         period=args.period,
         periods=args.periods or PERIODS,
         max_steps=args.max_steps,
+        verify=not args.no_verify,
     )
     prepare_output(args.out)
     out = run_margins(args.out, settings, progress=lambda line: print(line, flush=True))

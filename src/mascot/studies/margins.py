@@ -68,6 +68,19 @@ class MarginSettings:
     tolerance: float = 0.05
     max_steps: int = 300_000
     seed: int = 0
+    verify: bool = True
+
+
+STOPPED = ("escaped", "diverged", "singular", "step_too_small", "non_finite")
+
+
+def outcome(cls: str) -> str:
+    """What a class says about the run: ``stopped`` for every way of running away, ``inconclusive``
+    for the step cap, else the class (escape and divergence are told apart by a growth-rate
+    test that can flip between tolerances; that they stop does not)."""
+    if cls in STOPPED:
+        return "stopped"
+    return "inconclusive" if cls == "max_steps" else cls
 
 
 def _classify(result, settle: float, tolerance: float) -> tuple[str, float]:
@@ -106,6 +119,15 @@ def run_margins(out: str | Path, settings: MarginSettings = MarginSettings(), pr
             solver = SolverOptions(max_steps=cap)
             result = simulate(problem, controller, t1=settings.t1, solver=solver, implementation=impl)
             cls, err = _classify(result, settings.settle, settings.tolerance)
+            check = {}
+            if settings.verify:
+                # The same run at rtol and atol / 100 (room for the extra steps): does the class hold?
+                tight = SolverOptions(rtol=solver.rtol / 100, atol=solver.atol / 100, max_steps=2 * cap)
+                reference = simulate(problem, controller, t1=settings.t1, solver=tight, implementation=impl)
+                ref_cls, ref_err = _classify(reference, settings.settle, settings.tolerance)
+                same_err = (np.isnan(err) and np.isnan(ref_err)) or abs(err - ref_err) <= 0.05 * abs(ref_err)
+                check = {"reference_class": ref_cls, "reference_max_dx": ref_err,
+                         "confirmed": bool(outcome(ref_cls) == outcome(cls) and same_err)}  # fmt: skip
             samples = result.stats.get("samples", 0)
             sent = result.stats.get("transmissions", 0)
             rows.append(
@@ -125,6 +147,7 @@ def run_margins(out: str | Path, settings: MarginSettings = MarginSettings(), pr
                     "steps": result.stats["steps"],
                     "seconds": time.perf_counter() - t,
                     "message": result.message,
+                    **check,
                 }
             )
             if progress:
@@ -132,6 +155,12 @@ def run_margins(out: str | Path, settings: MarginSettings = MarginSettings(), pr
     elapsed = time.perf_counter() - start
     _write(out, rows, settings, elapsed)
     return out
+
+
+def _confirmed(row: dict) -> str:
+    if "confirmed" not in row:
+        return ""
+    return "yes" if row["confirmed"] else f"no ({row['reference_class']})"
 
 
 def _with(impl: Implementation, **changes) -> Implementation:
@@ -161,9 +190,14 @@ def _write(out: Path, rows: list[dict], settings: MarginSettings, elapsed: float
         "= eq. (25)-(42)'s; reduced = rho1 3, rho2 10, gamma 1, eta 20, tau 0.05. Wall time "
         f"{elapsed:.1f} s. Produced by `mascot margins`.",
         "",
+        "Each run was repeated at rtol and atol / 100 (1e-8, 1e-11): `confirmed` when the class is the same and "
+        "the error changes by at most 5 %."
+        if settings.verify
+        else "Not verified at tighter tolerances.",
+        "",
         "| case | gains | margin | value | class | max dx after settle | t_final (s) | peak abs u | failing follower "
-        "| broadcasts per follower and sample |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| broadcasts per follower and sample | confirmed |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         err = "" if np.isnan(r["max_dx_after_settle"]) else f"{r['max_dx_after_settle']:.3g}"
@@ -171,6 +205,7 @@ def _write(out: Path, rows: list[dict], settings: MarginSettings, elapsed: float
         lines.append(
             f"| {r['case']} | {r['gains']} | {r['margin']} | {r['value']:g} | {r['class']} | {err} | "
             f"{r['t_final']:.4g} | {r['peak_u']:.3g} | {r['failing_agent'] or ''} | "
-            f"{'' if np.isnan(rate) else f'{rate:.3f}'} |"
+            f"{'' if np.isnan(rate) else f'{rate:.3f}'} | "
+            f"{_confirmed(r)} |"
         )
     (out / "margins.md").write_text("\n".join(lines) + "\n")
