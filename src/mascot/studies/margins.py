@@ -160,7 +160,8 @@ def run_margins(out: str | Path, settings: MarginSettings = MarginSettings(), pr
 def _confirmed(row: dict) -> str:
     if "confirmed" not in row:
         return ""
-    return "yes" if row["confirmed"] else f"no ({row['reference_class']})"
+    word = "yes" if row["confirmed"] else "**no**"
+    return word if row["reference_class"] == row["class"] else f"{word} ({row['reference_class']} at 1e-8)"
 
 
 def _with(impl: Implementation, **changes) -> Implementation:
@@ -190,8 +191,9 @@ def _write(out: Path, rows: list[dict], settings: MarginSettings, elapsed: float
         "= eq. (25)-(42)'s; reduced = rho1 3, rho2 10, gamma 1, eta 20, tau 0.05. Wall time "
         f"{elapsed:.1f} s. Produced by `mascot margins`.",
         "",
-        "Each run was repeated at rtol and atol / 100 (1e-8, 1e-11): `confirmed` when the class is the same and "
-        "the error changes by at most 5 %."
+        "Each run was repeated at rtol and atol / 100 (1e-8, 1e-11) with twice the step cap: `confirmed` when "
+        "the outcome is the same (tracks, bounded, stopped: escaped, diverged or step_too_small; inconclusive: "
+        "the step cap) and the error changes by at most 5 %; the class at 1e-8 is given where it differs."
         if settings.verify
         else "Not verified at tighter tolerances.",
         "",
