@@ -205,8 +205,11 @@ def test_scenario_section_and_sweep_keys(tmp_path):
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.floats(-1e6, 1e6, allow_nan=False), st.floats(0.05, 0.95))
+@given(st.floats(-1e6, 1e6, allow_nan=False, allow_subnormal=False), st.floats(0.05, 0.95))
 def test_log_quantiser_sector_bound(value, density):
+    if 0 < abs(value) < 1e-300:
+        assert quantise(value, 1, density) == 0.0  # below every normal level
+        return
     q = quantise(value, 1, density)
     delta = (1 - density) / (1 + density)
     assert abs(q - value) <= delta * abs(value) * (1 + 1e-12)

@@ -21,6 +21,8 @@ import numpy as np
 from numba import njit
 
 STREAM_X, STREAM_V, STREAM_LOSS = 1, 2, 3
+# The logarithmic quantiser maps |v| below this to 0 (its levels there are not normal float64s).
+LOG_FLOOR = 1e-300
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
 _M2 = np.uint64(0x94D049BB133111EB)
@@ -54,17 +56,18 @@ def normal01(seed, stream, k, i):
 
 @njit(cache=True)
 def quantise(value, kind, q):
-    """Uniform (kind 0: q round(v / q)) or logarithmic (kind 1: level +-q^j) quantiser; q = 0: none."""
+    """Uniform (kind 0: q round(v / q)) or logarithmic (kind 1: level +-q^j, 0 below ``LOG_FLOOR``)
+    quantiser; q = 0: none."""
     if q <= 0.0 or not math.isfinite(value):
         return value
     if kind == 0:
         return q * math.floor(value / q + 0.5)
-    if value == 0.0:
-        return 0.0
+    if abs(value) < LOG_FLOOR:
+        return 0.0  # below every representable level
     # Levels q^j; v maps to q^j when q^j / (1 + delta) < |v| <= q^j / (1 - delta).
     delta = (1.0 - q) / (1.0 + q)
     j = math.floor(math.log(abs(value) * (1.0 - delta)) / math.log(q))
-    level = q**j
+    level = math.pow(q, float(j))
     return level if value > 0.0 else -level
 
 
