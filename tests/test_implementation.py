@@ -133,9 +133,9 @@ def test_rate_limit_and_control_quantiser(case1):
     [
         ({"sample_period": -1e-3}, r"^sample_period: must be >= 0"),
         ({"sample_period": 1e-3, "loss": 1.0}, r"^loss: a probability in \[0, 1\)"),
-        ({"sample_period": 1e-3, "noise_x": -0.1}, r"^noise_x: must be finite and >= 0"),
+        ({"sample_period": 1e-3, "noise_x": -0.1}, r"^noise_x: every entry must be >= 0"),
         ({"sample_period": 1e-3, "quantise_u": 2.0, "control_quantiser": "log"}, r"^quantise_u: .* density"),
-        ({"sample_period": 1e-3, "trigger": "sometimes"}, r"^trigger: unknown 'sometimes'"),
+        ({"sample_period": 1e-3, "trigger": "sometimes"}, r"^trigger: unknown option 'sometimes'"),
     ],
 )
 def test_bad_settings_get_one_line_errors(kwargs, message):

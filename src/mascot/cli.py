@@ -52,22 +52,32 @@ __all__ = [
 ]
 
 
-def _formats(text: str) -> tuple[str, ...]:
-    formats = tuple(f.strip() for f in text.split(",") if f.strip())
-    for f in formats:
-        if f not in ("png", "pdf", "svg"):
-            raise argparse.ArgumentTypeError(f"unknown figure format {f!r}; choose from png, pdf, svg")
-    return formats
+def _name_list(what: str, options, *, required: bool = False):
+    """An argparse type: comma-separated names, each one of ``options`` (or of ``options()``, read late)."""
+
+    def parse(text: str) -> tuple[str, ...]:
+        allowed = options() if callable(options) else options
+        names = tuple(name.strip() for name in text.split(",") if name.strip())
+        if required and not names:
+            raise argparse.ArgumentTypeError(f"expected at least one {what} name")
+        for name in names:
+            if name not in allowed:
+                raise argparse.ArgumentTypeError(f"unknown {what} {name!r}; choose from {', '.join(allowed)}")
+        return names
+
+    return parse
 
 
-def _schemes(text: str) -> tuple[str, ...]:
-    names = tuple(name.strip() for name in text.split(",") if name.strip())
-    if not names:
-        raise argparse.ArgumentTypeError("expected at least one scheme name")
-    for name in names:
-        if name not in SCHEMES:
-            raise argparse.ArgumentTypeError(f"unknown scheme {name!r}; choose from {', '.join(SCHEMES)}")
-    return names
+def _gain_sets():
+    from .studies.margins import GAINS
+
+    return GAINS
+
+
+_formats = _name_list("figure format", ("png", "pdf", "svg"))
+_schemes = _name_list("scheme", SCHEMES, required=True)
+_cases = _name_list("case", CASES)
+_gains = _name_list("gain set", _gain_sets)
 
 
 def _verify_choice(text: str):
@@ -244,34 +254,14 @@ def build_parser() -> argparse.ArgumentParser:
         "and margins.png to --out.",
     )
     margins.add_argument("--out", type=Path, required=True, help="output folder")
-    margins.add_argument("--cases", type=_names, default=("case1", "case2"), help="comma-separated cases")
+    margins.add_argument("--cases", type=_cases, default=("case1", "case2"), help="comma-separated cases")
     margins.add_argument("--t1", type=float, default=30.0, help="horizon (s)")
     margins.add_argument("--period", type=float, default=1e-3, help="base sample period T (s) of the other margins")
-    margins.add_argument("--gains", type=_gain_sets, default=("paper", "reduced"), help="gain sets: paper,reduced")
+    margins.add_argument("--gains", type=_gains, default=("paper", "reduced"), help="gain sets: paper,reduced")
     margins.add_argument("--periods", type=_numbers, default=None, help="sample periods to try, e.g. 1e-4,1e-3")
     margins.add_argument("--max-steps", type=int, default=300_000, help="step cap of each run")
     margins.add_argument("--no-verify", action="store_true", help="skip the re-runs at rtol and atol / 100")
     return parser
-
-
-def _names(text: str) -> tuple[str, ...]:
-    from .cases.paper import CASES
-
-    names = tuple(part.strip() for part in text.split(",") if part.strip())
-    for name in names:
-        if name not in CASES:
-            raise argparse.ArgumentTypeError(f"unknown case {name!r}; choose from {', '.join(CASES)}")
-    return names
-
-
-def _gain_sets(text: str) -> tuple[str, ...]:
-    from .studies.margins import GAINS
-
-    names = tuple(part.strip() for part in text.split(",") if part.strip())
-    for name in names:
-        if name not in GAINS:
-            raise argparse.ArgumentTypeError(f"unknown gain set {name!r}; choose from {', '.join(GAINS)}")
-    return names
 
 
 def _numbers(text: str) -> tuple[float, ...]:

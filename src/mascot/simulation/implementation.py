@@ -17,7 +17,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import finite_scalar, per_agent
+from .._validation import as_float_array, choice, finite_scalar, per_agent, positive
 from ..params import param
 
 __all__ = ["Implementation", "Link", "SampledData", "DISCRETISATIONS", "TRIGGERS"]
@@ -161,8 +161,7 @@ class Implementation:
             ("control_quantiser", QUANTISERS),
             ("trigger", TRIGGERS),
         ):
-            if getattr(self, name) not in options:
-                raise ValueError(f"{name}: unknown {getattr(self, name)!r}; choose one of {', '.join(options)}")
+            choice(name, getattr(self, name), options)
         for name, kind in (
             ("quantise_x", self.measurement_quantiser),
             ("quantise_v", self.measurement_quantiser),
@@ -175,9 +174,7 @@ class Implementation:
         if isinstance(self.seed, bool) or int(self.seed) != self.seed or self.seed < 0 or self.seed >= 2**63:
             raise ValueError(f"seed: expected an integer in [0, 2^63), got {self.seed!r}")
         for name in ("noise_x", "noise_v", "rate_limit"):
-            values = np.asarray(getattr(self, name), dtype=float)
-            if not np.all(np.isfinite(values)) or np.any(values < 0):
-                raise ValueError(f"{name}: must be finite and >= 0, got {getattr(self, name)!r}")
+            positive(name, as_float_array(name, getattr(self, name)), allow_zero=True)
         object.__setattr__(self, "links", tuple(self.links))
         for link in self.links:
             if not isinstance(link, Link):

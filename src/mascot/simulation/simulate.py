@@ -511,8 +511,8 @@ def derived_signals(kernels, controller: Controller, n: int, grid, out, st, p) -
     names = signal_names(controller)
     signals_arr = np.zeros((n_saved, len(names), n))
     counters = np.zeros(1 + len(controller.counter_names))
-    if len(p) == 4:
-        sampler = p[3]
+    sampler = p[3] if len(p) == 4 else None
+    if sampler is not None:
         # The held values are recorded up to the last sample taken; the grid ends no later.
         n_saved = min(n_saved, int(sampler.progress[1]))
         t_out, states, signals_arr = t_out[:n_saved], states[:n_saved], signals_arr[:n_saved]
@@ -520,7 +520,7 @@ def derived_signals(kernels, controller: Controller, n: int, grid, out, st, p) -
     else:
         kernels.derive(t_out, states, p, signals_arr, np.zeros_like(states), counters)
     signals = {name: np.ascontiguousarray(signals_arr[:, k, :]) for k, name in enumerate(names)}
-    if len(p) == 4:
+    if sampler is not None:
         signals["x_measured"] = sampler.rec_xm[:n_saved].copy()
         signals["v_measured"] = sampler.rec_vm[:n_saved].copy()
     return t_out, states, signals

@@ -24,7 +24,7 @@ from __future__ import annotations
 import itertools
 import json
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -89,8 +89,7 @@ def _classify(result, settle: float, tolerance: float) -> tuple[str, float]:
         return result.status, float("nan")
     if result.t[-1] <= settle:
         return "reached_t1", float("nan")  # a horizon too short to judge tracking
-    window = result.extrema.window_max("dx", result.t, result.dx, settle) if result.extrema else None
-    err = float(np.max(window)) if window is not None else float(np.abs(result.dx[result.t >= settle]).max())
+    err = float(np.max(result.extrema.window_max("dx", result.t, result.dx, settle)))
     return ("tracks" if err <= tolerance else "bounded"), err
 
 
@@ -108,11 +107,11 @@ def run_margins(out: str | Path, settings: MarginSettings = MarginSettings(), pr
         base = Implementation(sample_period=settings.period, seed=settings.seed)
         plans: list[tuple[str, float, Implementation | None]] = [("continuous", 0.0, None)]
         plans += [("sample_period", T, Implementation(sample_period=T)) for T in settings.periods]
-        plans += [("noise_std", s, _with(base, noise_x=s, noise_v=s)) for s in settings.noises]
-        plans += [("delay_samples", d, _with(base, delay=d * settings.period)) for d in settings.delays]
-        plans += [("loss", p, _with(base, loss=p)) for p in settings.losses]
+        plans += [("noise_std", s, replace(base, noise_x=s, noise_v=s)) for s in settings.noises]
+        plans += [("delay_samples", d, replace(base, delay=d * settings.period)) for d in settings.delays]
+        plans += [("loss", p, replace(base, loss=p)) for p in settings.losses]
         plans += [("event_threshold", 0.0, base)]
-        plans += [("event_threshold", c, _with(base, trigger="event", trigger_c0=c)) for c in settings.thresholds]
+        plans += [("event_threshold", c, replace(base, trigger="event", trigger_c0=c)) for c in settings.thresholds]
         for margin, value, impl in plans:
             t = time.perf_counter()
             cap = REFERENCE_MAX_STEPS if impl is None else settings.max_steps
@@ -162,12 +161,6 @@ def _confirmed(row: dict) -> str:
         return ""
     word = "yes" if row["confirmed"] else "**no**"
     return word if row["reference_class"] == row["class"] else f"{word} ({row['reference_class']} at 1e-8)"
-
-
-def _with(impl: Implementation, **changes) -> Implementation:
-    from dataclasses import replace
-
-    return replace(impl, **changes)
 
 
 def _write(out: Path, rows: list[dict], settings: MarginSettings, elapsed: float) -> None:
