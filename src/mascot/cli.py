@@ -32,6 +32,7 @@ from .control.scheme2 import RECONSTRUCTION_NOTE
 from .scenario import BUILTIN, ScenarioError, builtin_scenario, load_scenario, template_text
 from .simulation import SolverOptions
 from .studies.spec import BUILTIN_SWEEPS
+from .tuning.spec import BUILTIN_TUNINGS
 
 # Re-exported: the functions behind the commands live in ``mascot.app``.
 __all__ = [
@@ -237,6 +238,35 @@ def build_parser() -> argparse.ArgumentParser:
         help="allow Python hooks in the base scenario (they run code from outside the file)",
     )
 
+    tune = sub.add_parser(
+        "tune",
+        help="search controller parameters with Optuna over a set of runs (resumable)",
+        description="Run a tuning file (see mascot.tuning.spec; built-in: "
+        f"{', '.join(BUILTIN_TUNINGS)}): Optuna trials, each judged on every run of the evaluation set (hardest "
+        "first, stopped as soon as it fails a constraint or cannot beat the best), in worker processes or on "
+        "Dask. Writes DIR/trials.parquet, DIR/best.toml (a scenario), the Pareto set for several objectives, the "
+        "validation of the chosen parameters beside the base's on the full set (sweeps under DIR/validation/) "
+        "and DIR/report/ (summary.md, figures). Stopped at any moment (Ctrl-C, SIGTERM, SIGKILL), the same "
+        "command resumes it with no trial lost or repeated.",
+    )
+    tune.add_argument("spec", help=f"a tuning file, or a built-in one ({', '.join(BUILTIN_TUNINGS)})")
+    tune.add_argument("--out", type=Path, required=True, help="output folder (resumed if it holds this tuning)")
+    tune.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    tune.add_argument(
+        "--dask",
+        default=None,
+        metavar="ADDRESS",
+        help="evaluate the trials on the Dask scheduler at ADDRESS, or 'local' for a LocalCluster",
+    )
+    tune.add_argument("--no-validate", action="store_true", help="skip the validation sweeps of the chosen parameters")
+    tune.add_argument("--formats", type=_formats, default=("png",), help="figure formats of the report")
+    tune.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    tune.add_argument(
+        "--allow-python",
+        action="store_true",
+        help="allow Python hooks in the base scenario (they run code from outside the file)",
+    )
+
     report = sub.add_parser(
         "report",
         help="write the study report of a finished sweep",
@@ -319,6 +349,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "margins":
             return _margins(args)
+        if args.command == "tune":
+            if args.out.exists() and not args.out.is_dir():
+                raise OutputError(f"--out: {args.out} is a file, not a folder")
+            return run_tuning(args)
         if args.command in ("sweep", "report"):
             if getattr(args, "out", None) is not None and args.out.exists() and not args.out.is_dir():
                 raise OutputError(f"--out: {args.out} is a file, not a folder")
@@ -363,6 +397,35 @@ def run_study(args) -> int:
         f"{outcome.wall_time_s:.1f} s; wrote {outcome.table} and {report.parent}"
     )
     return 0
+
+
+def run_tuning(args) -> int:
+    """``mascot tune``: run or resume a tuning, validate its choice, write its report."""
+    from .tuning import builtin_tuning, load_tuning, tune
+    from .tuning.report import write_tuning_report
+
+    if args.workers is not None and args.workers < 1:
+        print("mascot: error: --workers: expected a positive integer", file=sys.stderr)
+        return 2
+    if args.spec in BUILTIN_TUNINGS:
+        spec = builtin_tuning(args.spec)
+    else:
+        spec = load_tuning(args.spec, allow_python=args.allow_python)
+    where = f"Dask ({args.dask})" if args.dask else "worker processes"
+    print(f"tuning {spec.name}: {spec.trials} trials of {spec.evaluation.runs} runs, on {where}", flush=True)
+    outcome = tune(spec, args.out, workers=args.workers, dask=args.dask, progress=not args.no_progress,
+                   validate=not args.no_validate)  # fmt: skip
+    if outcome.interrupted:
+        print(
+            f"interrupted by {outcome.interrupted}: {outcome.trials_done} of {outcome.trials} trials are in "
+            f"{args.out}; run the same command to resume",
+            file=sys.stderr,
+        )
+        return 128 + int(getattr(signal, outcome.interrupted))
+    report = write_tuning_report(spec, args.out, formats=args.formats)
+    print(report.read_text())
+    print(f"{outcome.computed} trials evaluated in {outcome.wall_time_s:.1f} s; wrote {args.out} and {report.parent}")
+    return 0 if outcome.best is not None else 2
 
 
 def _report(args) -> int:

@@ -24,6 +24,8 @@ __all__ = [
     "tracks",
     "outcomes",
     "outcome_of",
+    "row_error",
+    "row_outcome",
     "verification_columns",
     "group_summary",
     "pattern_grid",
@@ -38,11 +40,17 @@ OUTCOMES = ("tracked", "bounded", "escaped", "singular", "diverged", "step_too_s
 MAIN_OUTCOMES = ("tracked", "bounded", "escaped", "singular", "inconclusive")
 
 
-def _row_error(row: dict) -> float:
+def row_error(row: dict) -> float:
+    """The tracking error a run is judged by: ``max_abs_dx_after_10s``, else ``rms_dx_last_third``."""
     value = row.get("max_abs_dx_after_10s", float("nan"))
     if value is None or not np.isfinite(value):
         value = row.get("rms_dx_last_third", float("nan"))
     return float("nan") if value is None else float(value)
+
+
+def row_outcome(row: dict, band: float = TRACK_BAND) -> str:
+    """The outcome class of one table row (``status`` and its tracking error)."""
+    return outcome_of(row["status"], row_error(row), band)
 
 
 def outcome_of(status: str, error: float, band: float = TRACK_BAND) -> str:
@@ -56,19 +64,19 @@ def outcome_of(status: str, error: float, band: float = TRACK_BAND) -> str:
 
 def verification_columns(row: dict, reference: dict | None, band: float = TRACK_BAND) -> dict:
     """The table columns of one run's verification: its class, the reference's, ``converged``."""
-    outcome = outcome_of(row["status"], _row_error(row), band)
+    outcome = outcome_of(row["status"], row_error(row), band)
     if reference is None:
         return {"outcome": outcome, "verified": False, "reference_status": None, "reference_outcome": None,
                 "reference_error": float("nan"), "converged": None, "reference_rtol": float("nan"),
                 "verify_rounds": 0}  # fmt: skip
-    ref_outcome = outcome_of(reference["status"], _row_error(reference), band)
+    ref_outcome = outcome_of(reference["status"], row_error(reference), band)
     converged = ref_outcome == outcome
     return {
         "outcome": outcome if converged else "inconclusive",
         "verified": True,
         "reference_status": reference["status"],
         "reference_outcome": ref_outcome,
-        "reference_error": _row_error(reference),
+        "reference_error": row_error(reference),
         "converged": converged,
     }
 

@@ -205,12 +205,13 @@ class _ProcessExecutor:
         )
         return self
 
-    def map(self, tasks: list[dict]) -> Iterator[tuple[int, list]]:
+    def map(self, tasks: list[dict], fn=run_chunk) -> Iterator[Any]:
+        """``fn(task)`` of every task, as each finishes."""
         from concurrent.futures import as_completed
         from concurrent.futures.process import BrokenProcessPool
 
         processes: dict = {}
-        futures = [self.pool.submit(run_chunk, task) for task in tasks]
+        futures = [self.pool.submit(fn, task) for task in tasks]
         processes.update(getattr(self.pool, "_processes", None) or {})
         try:
             for future in as_completed(futures):
@@ -225,11 +226,11 @@ class _ProcessExecutor:
                                   for k in killed)  # fmt: skip
                 raise SweepError(
                     f"a worker process was killed by {names} (out of memory, or stopped from outside); the "
-                    "finished chunks are kept, run the same command to resume"
+                    "finished work is kept, run the same command to resume"
                 ) from None
             raise SweepError(
-                "a worker process died at start; when run_sweep is called from a script, the call must sit under "
-                "`if __name__ == '__main__':` (worker processes import the script)"
+                "a worker process died at start; when run_sweep or tune is called from a script, the call must sit "
+                "under `if __name__ == '__main__':` (worker processes import the script)"
             ) from None
 
     def __exit__(self, exc_type, exc, tb):
@@ -277,10 +278,11 @@ class _DaskExecutor:
                 raise SweepError(f"--dask: cannot reach a scheduler at {self.address!r}: {exc}") from None
         return self
 
-    def map(self, tasks: list[dict]) -> Iterator[tuple[int, list]]:
+    def map(self, tasks: list[dict], fn=run_chunk) -> Iterator[Any]:
+        """``fn(task)`` of every task, as each finishes."""
         from distributed import as_completed
 
-        self.futures = [self.client.submit(run_chunk, task, pure=False) for task in tasks]
+        self.futures = [self.client.submit(fn, task, pure=False) for task in tasks]
         for future in as_completed(self.futures):
             yield future.result()
 

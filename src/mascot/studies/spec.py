@@ -8,6 +8,8 @@ and seeded random draws from stated distributions. The runs are their product, i
     name = "directions-case1"
     base = "case1"                 # case1, case2, or a scenario file (relative to this file)
     directions = "all"             # every sign of (a_i1, a_i2): 2^(2n) patterns; "a1", "a2", "none"
+    # patterns = 32                # a seeded sample of the sign patterns (kept in their order)
+    # patterns_seed = 0
     chunk_size = 8                 # runs per task and per part file of the table
     # t1 = 30.0                    # horizon (s); default the scenario's
     # max_steps = 3000000          # step cap of each run (a run that hits it is inconclusive)
@@ -58,6 +60,8 @@ TOP_KEYS = (
     "name",
     "base",
     "directions",
+    "patterns",
+    "patterns_seed",
     "chunk_size",
     "t1",
     "saveat",
@@ -414,13 +418,27 @@ def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = Fal
         r.fail("", f"{total:,} runs is more than {MAX_RUNS:,}; narrow the sweep")
     base_signs = (np.sign(scenario.problem.agents.a1), np.sign(scenario.problem.agents.a2))
     patterns = sign_patterns(n, directions, base_signs)
+    indices = list(range(len(patterns)))
+    if "patterns_seed" in raw and "patterns" not in raw:
+        r.fail("patterns_seed", "seeds the sample of sign patterns; give patterns = <how many> too")
+    if "patterns" in raw:
+        if directions == "none":
+            r.fail("patterns", 'samples the sign patterns of directions = "all", "a1" or "a2"; directions is "none"')
+        size = r.integer(raw["patterns"], "patterns", minimum=1)
+        if size > len(patterns):
+            r.fail("patterns", f"a sample of {size} from {len(patterns)} sign patterns; give at most {len(patterns)}")
+        settings["patterns"] = size
+        settings["patterns_seed"] = r.integer(raw.get("patterns_seed", 0), "patterns_seed", minimum=0)
+        rng_patterns = np.random.default_rng(settings["patterns_seed"])
+        indices = sorted(int(k) for k in rng_patterns.choice(len(patterns), size=size, replace=False))
     grid_points = list(itertools.product(*grid.values())) if grid else [()]
     rng = np.random.default_rng(random["seed"])
     drawn = {key: _draw(rng, dist, draws, n) for key, dist in dists.items()}
     base_a1, base_a2 = np.abs(scenario.problem.agents.a1), np.abs(scenario.problem.agents.a2)
     variations: list[dict] = []
     columns: list[dict[str, Any]] = []
-    for p, (s1, s2) in enumerate(patterns):
+    for p in indices:
+        s1, s2 = patterns[p]
         for g, point in enumerate(grid_points):
             for d in range(draws):
                 variation: dict[str, Any] = {}
