@@ -273,3 +273,32 @@ def test_the_cli_tunes_and_reports(tmp_path, capsys):
     assert main(["tune", str(bad), "--out", str(tmp_path / "bad")]) == 2
     err = capsys.readouterr().err
     assert "objective[0].metric: unknown option 'nope'" in err and err.count("\n") == 1
+
+
+def test_dask_workers_give_the_same_trials(tmp_path, small_tuned):
+    pytest.importorskip("distributed")
+    _, out, _ = small_tuned
+    tuning = loads_tuning(SMALL.replace("trials = 8", "trials = 4"))
+    outcome = tune(tuning, tmp_path / "dask", workers=2, dask="local", progress=False)
+    assert outcome.complete
+    # The first two batches do not depend on how many trials follow them.
+    pd.testing.assert_frame_equal(_stable(read_trials(tmp_path / "dask")), _stable(read_trials(out)).iloc[:4])
+
+
+def test_several_objectives_give_a_pareto_set_with_runnable_scenarios(tmp_path):
+    text = (
+        SMALL.replace("trials = 8", "trials = 6")
+        .replace("startup_trials = 2", 'sampler = "nsga2"\npopulation = 2')
+        .replace('over = "worst"\n', 'over = "worst"\n[[objective]]\nmetric = "peak_abs_u"\nover = "worst"\n')
+        .replace("peak_abs_u = 3000.0", "saturated_tracks = 1e6\nband = 1.0")
+    )
+    tuning = loads_tuning(text)
+    assert [o.name for o in tuning.objectives] == ["worst_iae", "worst_peak_abs_u"]
+    outcome = tune(tuning, tmp_path / "t", workers=1, progress=False)
+    runs = pd.read_parquet(tmp_path / "t" / "trial-runs" / "trial-00000.parquet")
+    assert "saturated_outcome" in runs  # every run was repeated with |uF| <= 1e6 chained after the dead-zone
+    pareto = pd.read_parquet(tmp_path / "t" / "pareto.parquet")
+    values = pareto[["worst_iae", "worst_peak_abs_u"]].to_numpy()
+    assert pareto_mask(values).all() and outcome.best["trial"] in set(pareto["trial"])
+    for number in pareto["trial"]:
+        assert load_scenario(tmp_path / "t" / "pareto" / f"trial-{int(number):05d}.toml").controller is not None

@@ -76,8 +76,9 @@ def run_values(row: dict, band: float, horizon: float) -> dict:
     return out
 
 
-def _violated(values: dict, constraints: dict) -> str | None:
-    """The first constraint one run breaks (None when it meets them all)."""
+def _violated(values: dict, constraints: dict, saturated_too: bool = True) -> str | None:
+    """The first constraint one run breaks (None when it meets them all; ``saturated_too=False``: all
+    but the saturated run's, which is not run yet)."""
     if constraints.get("finishes") and values["status"] != "success":
         return "finishes"
     if constraints.get("tracks") and values["outcome"] != "tracked":
@@ -85,7 +86,7 @@ def _violated(values: dict, constraints: dict) -> str | None:
     u_max = constraints.get("peak_abs_u")
     if u_max and not values["peak_abs_u"] <= u_max:
         return "peak_abs_u"
-    if constraints.get("saturated_tracks") and values.get("saturated_outcome") != "tracked":
+    if saturated_too and constraints.get("saturated_tracks") and values.get("saturated_outcome") != "tracked":
         return "saturated_tracks"
     return None
 
@@ -140,7 +141,7 @@ def evaluate_trial(task: dict) -> dict:
         )
         row = simulate_batch(scenario.problem, scenario.controller, [variation], **kwargs).rows[0]
         values = {"run": run, **run_values(row, constraints["band"], horizon)}
-        if sat_problem is not None and (not prune.get("enabled") or _violated(values, constraints) is None):
+        if sat_problem is not None and (not prune.get("enabled") or _violated(values, constraints, False) is None):
             sat_row = simulate_batch(sat_problem, scenario.controller, [variation], **kwargs).rows[0]
             values["saturated_outcome"] = row_outcome(sat_row, constraints["band"])
             values["saturated_error"] = row_error(sat_row)

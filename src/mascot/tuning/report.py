@@ -137,7 +137,7 @@ def tuning_markdown(tuning: Tuning, frame, baseline: dict, validation: dict | No
             shown = ", ".join(f"`{p}`" for p in tuned["not_tracked"][:40])
             more = f" and {len(tuned['not_tracked']) - 40} more" if len(tuned["not_tracked"]) > 40 else ""
             lines += [f"Sign patterns the chosen parameters do not track: {shown}{more} (see "
-                      "`validation/tuned/report/study.md`).", ""]  # fmt: skip
+                      f"`validation/trial-{validation['trial']:05d}/report/study.md`).", ""]  # fmt: skip
     if len(tuning.objectives) > 1 and len(pareto):
         cols = [o.name for o in tuning.objectives]
         lines += [f"## Pareto set of the feasible trials ({len(pareto)})", "",
@@ -181,6 +181,8 @@ def write_tuning_report(tuning: Tuning, out, report_dir=None, *, formats=("png",
     validation = json.loads(validation_path.read_text()) if validation_path.exists() else None
     importances, note = _importances(tuning, out)
     best, _ = choose(tuning, frame)
+    if validation is not None and (best is None or validation.get("trial") != int(best["trial"])):
+        validation = None  # the validation of an earlier choice
     base_columns = {o.name: baseline["values"][k] for k, o in enumerate(tuning.objectives)}
     base_columns.update({k: baseline.get(k) for k in ("evaluated_worst_error", "evaluated_worst_peak_abs_u")})
     figures = []

@@ -10,7 +10,7 @@ Output folder::
     DIR/trials.parquet               every trial: parameters, objectives, constraints, state, time
     DIR/best.toml                    the chosen parameters as a scenario ``mascot run`` runs as is
     DIR/pareto.parquet, DIR/pareto/  with several objectives: the feasible Pareto set and its scenarios
-    DIR/validation/tuned, base/      the chosen and the base parameters on the full set (sweeps)
+    DIR/validation/trial-NNNNN, base/   the chosen and the base parameters on the full set (sweeps)
     DIR/report/                      summary.md and figures
 
 Trials are asked ``batch`` at a time, in trial-number order, each from a sampler seeded by (seed,
@@ -397,15 +397,22 @@ def choose(tuning: Tuning, frame):
     return best, pareto
 
 
-def _validate(tuning: Tuning, out: Path, workers: int, dask: str | None, progress: bool) -> dict:
-    """The chosen and the base parameters on the full set, by the sweep engine."""
+def _validate(tuning: Tuning, out: Path, number: int, workers: int, dask: str | None, progress: bool) -> dict:
+    """The chosen (trial ``number``) and the base parameters on the full set, by the sweep engine."""
+    import shutil
+
     from ..analysis.studies import outcomes
     from ..studies import read_table, run_sweep, write_report
 
-    result: dict[str, Any] = {}
-    for label, base in (("tuned", str((out / "best.toml").resolve())), ("base", tuning.settings["base"])):
-        sweep = tuning.validation_sweep(base, f"{tuning.name}-validate-{label}")
-        folder = out / "validation" / label
+    result: dict[str, Any] = {"trial": number}
+    runs = (("tuned", str((out / "best.toml").resolve()), f"trial-{number:05d}"),
+            ("base", tuning.settings["base"], "base"))  # fmt: skip
+    for label, base, name in runs:
+        sweep = tuning.validation_sweep(base, f"{tuning.name}-validate-{name}")
+        folder = out / "validation" / name
+        manifest = folder / "manifest.json"
+        if manifest.exists() and json.loads(manifest.read_text()).get("fingerprint") != sweep.fingerprint:
+            shutil.rmtree(folder)  # validated under other [validate] settings: derived data, computed again
         done = run_sweep(sweep, folder, workers=workers, dask=dask, progress=progress)
         if done.interrupted:
             return {"interrupted": done.interrupted}
@@ -551,7 +558,7 @@ def tune(
                 + scenario_toml(tuning, best, f"{tuning.name}-best")
             )
             if validate and tuning.settings["validate"]["enabled"]:
-                validation = _validate(tuning, out, workers, dask, progress)
+                validation = _validate(tuning, out, number, workers, dask, progress)
                 if "interrupted" in validation:
                     interrupted, validation = validation["interrupted"], None
         (out / "baseline.json").write_text(json.dumps(_plain(baseline_summary), indent=2) + "\n")
