@@ -302,3 +302,12 @@ def test_several_objectives_give_a_pareto_set_with_runnable_scenarios(tmp_path):
     assert pareto_mask(values).all() and outcome.best["trial"] in set(pareto["trial"])
     for number in pareto["trial"]:
         assert load_scenario(tmp_path / "t" / "pareto" / f"trial-{int(number):05d}.toml").controller is not None
+
+
+def test_the_saturated_scenario_chains_a_saturation_after_the_fault(tmp_path):
+    from mascot.tuning.run import saturated_toml
+
+    path = tmp_path / "s.toml"
+    path.write_text(saturated_toml(builtin_tuning("tune-case1-saturated").scenario.to_toml(), 100.0, "s"))
+    actuator = load_scenario(path).problem.shared_actuator
+    assert isinstance(actuator, Chain) and actuator.stages == (DeadZone(1.5, 0.3, 0.1), Saturation(100.0))

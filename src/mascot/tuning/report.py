@@ -133,6 +133,17 @@ def tuning_markdown(tuning: Tuning, frame, baseline: dict, validation: dict | No
         lines.append(f"| worst peak \\|u\\| of the finished runs | {_fmt(base['worst_peak_abs_u_finished'])} | "
                      f"{_fmt(tuned['worst_peak_abs_u_finished'])} |")  # fmt: skip
         lines.append("")
+        if "tuned_saturated" in validation:
+            sat_tuned, sat_base = validation["tuned_saturated"], validation["base_saturated"]
+            u_max = tuning.constraints["saturated_tracks"]
+            lines += [f"With |uF| <= {u_max:g} chained after the fault (`best-saturated.toml`, `base-saturated.toml`):",
+                      "", "| outcome | base parameters | chosen parameters |", "|---|---|---|"]  # fmt: skip
+            names = sorted(set(sat_tuned["outcomes"]) | set(sat_base["outcomes"]), key=_outcome_order)
+            for name in names:
+                lines.append(f"| {name} | {sat_base['outcomes'].get(name, 0)} | {sat_tuned['outcomes'].get(name, 0)} |")
+            lines.append(f"| worst error of the finished runs | {_fmt(sat_base['worst_error_finished'])} | "
+                         f"{_fmt(sat_tuned['worst_error_finished'])} |")  # fmt: skip
+            lines.append("")
         if tuned["not_tracked"]:
             shown = ", ".join(f"`{p}`" for p in tuned["not_tracked"][:40])
             more = f" and {len(tuned['not_tracked']) - 40} more" if len(tuned["not_tracked"]) > 40 else ""

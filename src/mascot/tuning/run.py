@@ -397,16 +397,39 @@ def choose(tuning: Tuning, frame):
     return best, pareto
 
 
+def saturated_toml(text: str, u_max: float, name: str) -> str:
+    """A scenario's TOML with |uF| <= u_max added after every follower's fault (a ``[[fault]]`` chain)."""
+    import tomllib
+
+    import tomli_w
+
+    settings = tomllib.loads(text)
+    fault = settings.get("fault", {"type": "none"})
+    stages = [fault] if isinstance(fault, dict) else list(fault)
+    stages = [stage for stage in stages if stage.get("type") != "none"]
+    settings["fault"] = [*stages, {"type": "saturation", "u_max": float(u_max)}]
+    settings["name"] = name
+    return tomli_w.dumps(settings)
+
+
 def _validate(tuning: Tuning, out: Path, number: int, workers: int, dask: str | None, progress: bool) -> dict:
-    """The chosen (trial ``number``) and the base parameters on the full set, by the sweep engine."""
+    """The chosen (trial ``number``) and the base parameters on the full set, by the sweep engine (and, with
+    ``saturated_tracks``, both again with the saturation chained after the fault)."""
     import shutil
 
     from ..analysis.studies import outcomes
     from ..studies import read_table, run_sweep, write_report
 
     result: dict[str, Any] = {"trial": number}
-    runs = (("tuned", str((out / "best.toml").resolve()), f"trial-{number:05d}"),
-            ("base", tuning.settings["base"], "base"))  # fmt: skip
+    runs = [("tuned", str((out / "best.toml").resolve()), f"trial-{number:05d}"),
+            ("base", tuning.settings["base"], "base")]  # fmt: skip
+    u_max = tuning.constraints["saturated_tracks"]
+    if u_max:
+        for label, _, name in list(runs):
+            text = (out / "best.toml").read_text() if label == "tuned" else tuning.scenario.to_toml()
+            path = out / f"{'best' if label == 'tuned' else 'base'}-saturated.toml"
+            path.write_text(saturated_toml(text, u_max, f"{tuning.name}-{name}-saturated"))
+            runs.append((f"{label}_saturated", str(path.resolve()), f"{name}-saturated"))
     for label, base, name in runs:
         sweep = tuning.validation_sweep(base, f"{tuning.name}-validate-{name}")
         folder = out / "validation" / name
