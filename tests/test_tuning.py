@@ -139,14 +139,16 @@ def test_pruning_bounds_never_prune_a_trial_that_could_still_beat_the_best():
 def test_constraint_violations_are_zero_only_when_every_run_meets_them_and_graded_otherwise():
     tuning = loads_tuning(SMALL)
     n = tuning.evaluation.runs
-    ok = {"status": "success", "outcome": "bounded", "error": 0.2, "peak_abs_u": 10.0, "iae": 1.0}
+    ok = {"status": "success", "outcome": "bounded", "error": 0.2, "peak_abs_u": 10.0, "iae": 1.0, "t_final": 2.0}
     assert _summary(tuning, [dict(ok, run=k) for k in range(n)], None)["violations"] == [0.0, 0.0]
     high = dict(ok, peak_abs_u=30_000.0)  # one decade over the bound
     summary = _summary(tuning, [high] + [ok] * (n - 1), None)
     assert summary["violations"][1] == pytest.approx(1.0 / n) and not summary["feasible"]
-    failed = dict(ok, status="escaped", outcome="escaped")
+    failed = dict(ok, status="escaped", outcome="escaped", t_final=1.0)  # half the horizon of 2 s
     worse = _summary(tuning, [failed] + [ok] * (n - 1), None)["violations"]
-    assert worse[0] == pytest.approx(1 / n) and worse[1] > summary["violations"][1]
+    assert worse[0] == pytest.approx(0.5 / n) and worse[1] == pytest.approx(3.5 / n)
+    sooner = _summary(tuning, [dict(failed, t_final=0.5)] + [ok] * (n - 1), None)["violations"]
+    assert sooner[0] > worse[0] and sooner[1] > worse[1] > summary["violations"][1]
     pruned = _summary(tuning, [ok], "peak_abs_u fails in run 0")
     assert pruned["violations"][0] == pytest.approx((n - 1) / n) and not pruned["feasible"]
 

@@ -45,7 +45,7 @@ def history_figure(frame, objectives: list[tuple[str, str]], base: dict):
     return fig
 
 
-def front_figure(frame, base: dict, chosen: int | None):
+def front_figure(frame, base: dict, chosen: int | None, base_label: str = "base parameters"):
     """Worst tracking error against worst peak |u| of the complete trials, the feasible front, the base."""
     import matplotlib.pyplot as plt
 
@@ -67,7 +67,7 @@ def front_figure(frame, base: dict, chosen: int | None):
         ax.step(front[:, 0], front[:, 1], where="post", color="C0", lw=1.2, label="front of the feasible trials")
     if base.get("evaluated_worst_peak_abs_u") is not None and base.get("evaluated_worst_error") is not None:
         ax.plot(base["evaluated_worst_peak_abs_u"], base["evaluated_worst_error"], "k*", ms=12,
-                label="base parameters (the paper's)")  # fmt: skip
+                label=base_label)  # fmt: skip
     if chosen is not None:
         row = frame[frame["trial"] == chosen].iloc[0]
         ax.plot(row["evaluated_worst_peak_abs_u"], row["evaluated_worst_error"], "s", ms=9, mfc="none", color="C3",

@@ -145,6 +145,7 @@ def evaluate_trial(task: dict) -> dict:
             sat_row = simulate_batch(sat_problem, scenario.controller, [variation], **kwargs).rows[0]
             values["saturated_outcome"] = row_outcome(sat_row, constraints["band"])
             values["saturated_error"] = row_error(sat_row)
+            values["saturated_t_final"] = float(sat_row["t_final"])
         done.append(values)
         if not prune.get("enabled") or len(done) == len(task["runs"]):
             continue  # after the last run there is nothing left to save: the trial is complete

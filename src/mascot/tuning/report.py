@@ -91,7 +91,7 @@ def tuning_markdown(tuning: Tuning, frame, baseline: dict, validation: dict | No
         number = int(best["trial"])
         base_values = tuning.base_values()
         lines += [
-            f"## Chosen: trial {number}" + (" (of the Pareto set, by the first objective)" if len(pareto) > 1 else ""),
+            f"## Chosen: trial {number}" + _chosen_note(tuning, pareto),
             "",
             "Written as `best.toml`, a scenario that `mascot run` runs as is.",
             "",
@@ -168,6 +168,14 @@ def tuning_markdown(tuning: Tuning, frame, baseline: dict, validation: dict | No
     return "\n".join(lines)
 
 
+def _chosen_note(tuning: Tuning, pareto) -> str:
+    if len(pareto) <= 1:
+        return ""
+    if len(tuning.objectives) > 1:
+        return f" (of the {len(pareto)} trials of the Pareto set, the best by the first objective)"
+    return f" (the first of the {len(pareto)} trials with this value)"
+
+
 def _outcome_order(name: str) -> int:
     from ..analysis.studies import OUTCOMES
 
@@ -196,10 +204,13 @@ def write_tuning_report(tuning: Tuning, out, report_dir=None, *, formats=("png",
         validation = None  # the validation of an earlier choice
     base_columns = {o.name: baseline["values"][k] for k, o in enumerate(tuning.objectives)}
     base_columns.update({k: baseline.get(k) for k in ("evaluated_worst_error", "evaluated_worst_peak_abs_u")})
+
+    base = tuning.settings["base"]
+    label = f"base parameters ({base}: the paper's)" if base in ("case1", "case2") else f"base parameters ({base})"
     figures = []
     drawn = [
         ("history", history_figure(frame, [(o.name, o.direction) for o in tuning.objectives], base_columns)),
-        ("front", front_figure(frame, base_columns, None if best is None else int(best["trial"]))),
+        ("front", front_figure(frame, base_columns, None if best is None else int(best["trial"]), label)),
     ]
     if importances:
         drawn.append(("importances", importance_figure(importances, tuning.objectives[0].name)))

@@ -203,23 +203,36 @@ def _summary(tuning: Tuning, runs: list[dict], pruned: str | None) -> dict:
     c = tuning.constraints
 
     band = c["band"]
+    t0, horizon = tuning.scenario.t0, tuning.evaluation.t1 - tuning.scenario.t0
+
+    def reached(t_final: float) -> float:
+        """The share of the horizon a run covered."""
+        return min(max((t_final - t0) / horizon, 0.0), 1.0) if math.isfinite(t_final) else 0.0
+
+    def unfinished(t_final: float) -> float:
+        """Shortfall of a run that stopped at ``t_final``: from UNMET (at once) down to 2 (at the end)."""
+        return 2.0 + (UNMET - 2.0) * (1.0 - reached(t_final))
 
     def shortfall(v: dict, name: str) -> float:
-        """How far one run is from meeting a constraint: 0 when it meets it, graded in decades above
-        the bound (so an optimiser can tell a near miss from a wild one), UNMET when it did not finish."""
+        """How far one run is from meeting a constraint: 0 when it meets it, else graded so that an
+        optimiser can tell a near miss from a wild one: decades above the bound (at most 2) for a run
+        that reached t1, and 2 to UNMET by how much of the horizon it missed for one that stopped."""
         if name == "finishes":
-            return 0.0 if v["status"] == "success" else 1.0
+            return 0.0 if v["status"] == "success" else 1.0 - reached(v["t_final"])
         if v["status"] != "success":
-            return UNMET
+            return unfinished(v["t_final"])
         if name == "peak_abs_u":
-            return max(0.0, math.log10(max(v["peak_abs_u"], 1e-300) / c["peak_abs_u"]))
-        outcome, error = (v["outcome"], v["error"]) if name == "tracks" else (
-            v.get("saturated_outcome"), v.get("saturated_error", math.nan))  # fmt: skip
+            return min(max(0.0, math.log10(max(v["peak_abs_u"], 1e-300) / c["peak_abs_u"])), 2.0)
+        if name == "tracks":
+            outcome, error, t_final = v["outcome"], v["error"], v["t_final"]
+        else:
+            outcome = v.get("saturated_outcome")
+            error, t_final = v.get("saturated_error", math.nan), v.get("saturated_t_final", t0)
         if outcome == "tracked":
             return 0.0
         if outcome != "bounded" or not math.isfinite(error):
-            return UNMET
-        return max(math.log10(error / band), 1e-3)
+            return unfinished(t_final)
+        return min(max(math.log10(error / band), 1e-3), 2.0)
 
     # Each constraint's violation: the mean shortfall over the whole set, a run not evaluated (the
     # trial was pruned before it) counting as unmet; 0 means every run meets it.
@@ -431,7 +444,7 @@ def _validate(tuning: Tuning, out: Path, number: int, workers: int, dask: str | 
             path.write_text(saturated_toml(text, u_max, f"{tuning.name}-{name}-saturated"))
             runs.append((f"{label}_saturated", str(path.resolve()), f"{name}-saturated"))
     for label, base, name in runs:
-        sweep = tuning.validation_sweep(base, f"{tuning.name}-validate-{name}")
+        sweep = tuning.validation_sweep(base, f"{tuning.name}-validate-{label}")
         folder = out / "validation" / name
         manifest = folder / "manifest.json"
         if manifest.exists() and json.loads(manifest.read_text()).get("fingerprint") != sweep.fingerprint:

@@ -29,7 +29,7 @@ A tuning file (TOML)::
     [[objective]]                  # one or more
     metric = "tracking_rate"       # tracking_rate, finished_rate, or a run metric with over = worst|mean
 
-    [constraints]                  # every constraint must hold in every run of the set
+    [constraints]                  # must hold in every run; value: mean shortfall over the set (0 = met)
     finishes = true                # every run reaches t1
     tracks = true                  # every run tracks: max |x_i - x_d| after 10 s <= band
     peak_abs_u = 100.0             # max |u_i| over every accepted step <= this
