@@ -313,3 +313,22 @@ def test_the_saturated_scenario_chains_a_saturation_after_the_fault(tmp_path):
     path.write_text(saturated_toml(builtin_tuning("tune-case1-saturated").scenario.to_toml(), 100.0, "s"))
     actuator = load_scenario(path).problem.shared_actuator
     assert isinstance(actuator, Chain) and actuator.stages == (DeadZone(1.5, 0.3, 0.1), Saturation(100.0))
+
+
+def test_random_draws_in_the_evaluation_set_multiply_its_runs():
+    draws = "[evaluate.random]\ndraws = 2\nseed = 5\n[evaluate.random.vary]\n"
+    draws += '"agents.x0" = { uniform = [0.0, 0.4], per_agent = true }\n'
+    text = SMALL.replace("patterns_seed = 1\n", "patterns_seed = 1\n" + draws)
+    tuning = loads_tuning(text)
+    assert tuning.evaluation.runs == 6 and tuning.evaluation.random_keys == ("agents.x0",)
+    with pytest.raises(TuningError, match="is also varied by"):
+        loads_tuning(text.replace('"agents.x0" = { uniform = [0.0, 0.4], per_agent = true }',
+                                  '"controller.rho1" = { uniform = [10.0, 20.0] }'))  # fmt: skip
+
+
+def test_cmaes_runs_a_single_unconstrained_objective(tmp_path):
+    text = SMALL.replace("trials = 8", "trials = 4").replace("startup_trials = 2", 'sampler = "cmaes"')
+    tuning = loads_tuning(text.replace("[constraints]\npeak_abs_u = 3000.0\n", ""))
+    outcome = tune(tuning, tmp_path / "c", workers=1, progress=False)
+    frame = read_trials(tmp_path / "c")
+    assert outcome.complete and len(frame) == 4 and frame["controller.rho1"].nunique() == 4

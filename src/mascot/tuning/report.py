@@ -66,7 +66,7 @@ def tuning_markdown(tuning: Tuning, frame, baseline: dict, validation: dict | No
         )
         or "none"
     )
-    set_words = f"{runs} runs"
+    set_words = f"{runs} run" + ("s" if runs != 1 else "")
     if ev.settings["directions"] != "none":
         set_words += f" (sign patterns: {ev.settings['directions']}"
         if "patterns" in ev.settings:

@@ -318,13 +318,17 @@ def _record(tuning: Tuning, study, number: int, result: dict, out: Path) -> None
 
     optuna = _optuna()
     summary = _summary(tuning, result["runs"], result["pruned"])
+    if tuning.sampler == "cmaes" and result["pruned"] is None and not summary["feasible"]:
+        # CMA-ES takes no constraints: a trial with a run that did not reach t1 is left out of its update.
+        result = {**result, "pruned": "a run did not reach t1 (CMA-ES takes no constraints: told as pruned)"}
     trial = optuna.trial.Trial(study, study._storage.get_trial_id_from_study_id_trial_number(study._study_id, number))
     for key in ("violations", "feasible", "runs_evaluated", "tracked", "finished", "evaluated_worst_error",
                 "evaluated_worst_peak_abs_u"):  # fmt: skip
         value = summary[key]
         trial.set_user_attr(key, None if isinstance(value, float) and not math.isfinite(value) else value)
-    for name, value in zip(tuning.constraint_names, summary["violations"], strict=True):
-        trial.set_constraint(name, value)
+    if tuning.sampler != "cmaes":  # CMA-ES would warn that it ignores them
+        for name, value in zip(tuning.constraint_names, summary["violations"], strict=True):
+            trial.set_constraint(name, value)
     trial.set_user_attr("pruned_reason", result["pruned"])
     trial.set_user_attr("wall_s", result["wall_s"])
     runs = pd.DataFrame(result["runs"])

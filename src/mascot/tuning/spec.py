@@ -440,7 +440,7 @@ def loads_tuning(text: str, *, source: str = "<string>", allow_python: bool = Fa
     if settings["sampler"] == "cmaes":
         if len(objectives) > 1:
             r.fail("sampler", "cmaes optimises one objective; use nsga2 (or tpe) for several")
-        if any(constraints[k] for k in ("finishes", "tracks", "peak_abs_u", "saturated_tracks")):
+        if raw.get("constraints"):
             r.fail("sampler", "cmaes takes no constraints; use tpe or nsga2, or drop [constraints]")
     if "startup_trials" in raw:
         if settings["sampler"] != "tpe":
