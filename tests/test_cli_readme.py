@@ -38,6 +38,18 @@ def test_readme_sweep_example_expands_to_the_stated_runs():
     assert [row["status"] for row in batch.rows] == ["success", "success"]
 
 
+def test_readme_tuning_example_reads_as_stated():
+    from mascot.tuning import loads_tuning
+
+    text = (ROOT / "README.md").read_text()
+    (block,) = [b for b in re.findall(r"```toml\n(.*?)```", text, flags=re.S) if "[search]" in b]
+    tuning = loads_tuning(block, source="my-tuning.toml")
+    assert tuning.evaluation.runs == 16 and tuning.validation_sweep("case1", "v").runs == 256
+    assert tuning.parameter_names() == ["controller.rho1"] + [f"controller.gamma1[{i}]" for i in range(4)]
+    assert tuning.constraint_names == ("finishes", "tracks", "peak_abs_u", "saturated_tracks")
+    assert [o.name for o in tuning.objectives] == ["tracking_rate"] and tuning.sampler == "tpe"
+
+
 def test_readme_scenario_example_loads_and_runs():
     import mascot
     from mascot.scenario import loads_scenario
