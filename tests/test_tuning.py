@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import signal
 import subprocess
 import sys
 import time
@@ -263,6 +264,25 @@ def test_a_sigkilled_tuning_resumes_with_no_trial_lost_or_repeated(tmp_path, lon
     frame = read_trials(out)
     assert frame["trial"].tolist() == list(range(40))  # none lost, none repeated
     pd.testing.assert_frame_equal(_stable(frame), _stable(reference))
+
+
+def test_a_tuning_stopped_by_sigterm_exits_143_and_resumes_to_the_same_table(tmp_path, longer_reference):
+    spec, reference = longer_reference
+    out = tmp_path / "tune"
+    command = [sys.executable, "-m", "mascot.cli", "tune", str(spec), "--out", str(out), "--no-progress"]
+    command += ["--workers", "2"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    journal = out / JOURNAL
+    deadline = time.monotonic() + 180
+    while time.monotonic() < deadline and not (journal.exists() and journal.read_text().count('"op_code":6') >= 4):
+        time.sleep(0.02)
+    process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 143, err
+    assert "interrupted by SIGTERM" in err and "run the same command to resume" in err
+    resumed = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    assert resumed.returncode == 0, resumed.stderr
+    pd.testing.assert_frame_equal(_stable(read_trials(out)), _stable(reference))
 
 
 def test_the_cli_tunes_and_reports(tmp_path, capsys):

@@ -28,6 +28,7 @@ import os
 import signal
 import time
 import warnings
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -201,7 +202,6 @@ def _summary(tuning: Tuning, runs: list[dict], pruned: str | None) -> dict:
     total = tuning.evaluation.runs
     finished = [v for v in runs if v["status"] == "success"]
     c = tuning.constraints
-
     band = c["band"]
     t0, horizon = tuning.scenario.t0, tuning.evaluation.t1 - tuning.scenario.t0
 
@@ -321,6 +321,7 @@ def _record(tuning: Tuning, study, number: int, result: dict, out: Path) -> None
     if tuning.sampler == "cmaes" and result["pruned"] is None and not summary["feasible"]:
         # CMA-ES takes no constraints: a trial with a run that did not reach t1 is left out of its update.
         result = {**result, "pruned": "a run did not reach t1 (CMA-ES takes no constraints: told as pruned)"}
+    # A trial asked by an earlier process (resumed) has no Trial object here: rebuild it from its number.
     trial = optuna.trial.Trial(study, study._storage.get_trial_id_from_study_id_trial_number(study._study_id, number))
     for key in ("violations", "feasible", "runs_evaluated", "tracked", "finished", "evaluated_worst_error",
                 "evaluated_worst_peak_abs_u"):  # fmt: skip
@@ -475,6 +476,33 @@ def _validate(tuning: Tuning, out: Path, number: int, workers: int, dask: str | 
 
 
 # ------------------------------------------------------------------------------ entry point
+class _Stop:
+    """SIGINT and SIGTERM as ``_Interrupted``, but never in the middle of a write to the journal: a
+    signal that arrives there is raised when the write is done (an exception inside the storage's
+    file lock would leave the journal locked or half written)."""
+
+    def __init__(self) -> None:
+        self.depth = 0
+        self.pending: str | None = None
+
+    def handler(self, signum, frame) -> None:
+        name = signal.Signals(signum).name
+        if self.depth:
+            self.pending = name
+            return
+        raise _Interrupted(name)
+
+    @contextmanager
+    def critical(self):
+        self.depth += 1
+        try:
+            yield
+        finally:
+            self.depth -= 1
+        if not self.depth and self.pending:
+            raise _Interrupted(self.pending)
+
+
 def tune(
     tuning: Tuning,
     out: str | Path,
@@ -531,10 +559,8 @@ def tune(
                disable=not progress)  # fmt: skip
     executor = _DaskExecutor(dask, workers) if dask else _ProcessExecutor(workers)
 
-    def stop(signum, frame):
-        raise _Interrupted(signal.Signals(signum).name)
-
-    previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    stop = _Stop()
+    previous = {s: signal.signal(s, stop.handler) for s in (signal.SIGINT, signal.SIGTERM)}
     baseline_summary = None
     try:
         with executor:
@@ -551,7 +577,8 @@ def tune(
                 end = max(min(first + batch, tuning.trials), max(open_, default=-1) + 1)
                 for number in range(len(trials), end):
                     study.sampler = _sampler(tuning, number)
-                    asked = study.ask(distributions)
+                    with stop.critical():
+                        asked = study.ask(distributions)
                     if asked.number != number:
                         raise TuningError(f"{out / JOURNAL}: expected to ask trial {number}, got {asked.number}")
                 trials = study.get_trials(deepcopy=False)
@@ -564,10 +591,12 @@ def tune(
                 results = {r["index"]: r for r in executor.map(tasks, evaluate_trial)}
                 for number in sorted(results):  # told in number order, whichever worker finished first
                     study.sampler = _sampler(tuning, number)
-                    _record(tuning, study, number, results[number], out)
+                    with stop.critical():
+                        _record(tuning, study, number, results[number], out)
                     computed += 1
                     bar.update(1)
-                _write_frame(trials_frame(tuning, study), out / TRIALS)
+                with stop.critical():
+                    _write_frame(trials_frame(tuning, study), out / TRIALS)
     except _Interrupted as exc:
         interrupted = exc.name
     except KeyboardInterrupt:
