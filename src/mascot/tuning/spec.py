@@ -49,7 +49,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -463,12 +462,3 @@ def load_tuning(path: str | Path, *, allow_python: bool = False) -> Tuning:
 def builtin_tuning(name: str) -> Tuning:
     """A shipped tuning file (``BUILTIN_TUNINGS``)."""
     return loads_tuning(shipped_text(name, BUILTIN_TUNINGS, "tuning"), source=f"{name}.toml")
-
-
-def finite_or(value, default: float) -> float:
-    """``value`` as a float, or ``default`` when it is missing or not finite."""
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        return default
-    return value if math.isfinite(value) else default
