@@ -13,12 +13,14 @@ from mascot.cli import main
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_readme_python_example_runs():
+def test_readme_python_example_runs(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the example saves a figure
     text = (ROOT / "README.md").read_text()
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
     assert blocks, "README has no python example"
     for block in blocks:
         exec(compile(block, "README.md", "exec"), {})
+    assert (tmp_path / "case1-mixed.png").stat().st_size > 10_000
 
 
 def test_readme_sweep_example_expands_to_the_stated_runs():

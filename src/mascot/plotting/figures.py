@@ -27,7 +27,15 @@ _LABELS = {name: (ylabel, title) for name, ylabel, title in PAPER_FIGURES}
 DEFAULT_UNITS = {"v": "1/s", "alpha": "1/s"}
 
 
-def plot_signal(result: SimulationResult, name: str, ax=None, *, title: str | None = None, units: dict | None = None):
+def plot_signal(
+    result: SimulationResult,
+    name: str,
+    ax=None,
+    *,
+    title: str | None = None,
+    units: dict | None = None,
+    agents: Sequence[int] | None = None,
+):
     """Plot one signal of every agent against time; ``x`` also gets the leader, dashed.
 
     Parameters
@@ -42,6 +50,8 @@ def plot_signal(result: SimulationResult, name: str, ax=None, *, title: str | No
         Axes title.
     units : dict, optional
         Signal name to the unit shown on the y axis (``DEFAULT_UNITS`` if omitted).
+    agents : sequence of int, optional
+        The followers to draw, numbered from 1 as in the legends and the xarray export (default all).
 
     A signal whose peak exceeds 1000 times its median magnitude (for example u through the
     dead-zone transient) is drawn on a symmetric-log axis, and the label says so.
@@ -49,10 +59,12 @@ def plot_signal(result: SimulationResult, name: str, ax=None, *, title: str | No
     if not isinstance(result, SimulationResult):
         raise TypeError(f"result: expected a SimulationResult, got {type(result).__name__}")
     values = result[name]
+    chosen = _agents(agents, values.shape[1])
     if ax is None:
         ax = Figure(figsize=(7.0, 4.0), layout="constrained").subplots()
-    for i in range(values.shape[1]):
+    for i in chosen:
         ax.plot(result.t, values[:, i], lw=1.2, label=f"follower {i + 1}")
+    values = values[:, chosen]
     if name == "x":
         ax.plot(result.t, result["x_d"][:, 0], "k--", lw=1.4, label="leader $x_d$")
     ylabel, default_title = _LABELS.get(name, (name, name))
@@ -72,22 +84,35 @@ def plot_signal(result: SimulationResult, name: str, ax=None, *, title: str | No
     ax.legend(loc="best", fontsize=8, ncols=2)
     if result.t.size > 1:
         ax.set_xlim(result.t[0], result.t[-1])
-    _note_true_peak(result, name, values, ax)
+    _note_true_peak(result, name, values, ax, chosen)
     return ax
 
 
-def _note_true_peak(result: SimulationResult, name: str, values: np.ndarray, ax) -> None:
-    """Say so on the figure when the solution peaks higher between the plotted output times."""
+def _agents(agents: Sequence[int] | None, n: int) -> list[int]:
+    """0-based columns of the followers numbered ``agents`` (1..n), or all."""
+    if agents is None:
+        return list(range(n))
+    chosen = list(np.atleast_1d(agents))
+    bad = [a for a in chosen if isinstance(a, bool | np.bool_) or int(a) != a or not 1 <= a <= n]
+    if not chosen or bad:
+        raise ValueError(f"agents: expected follower numbers from 1 to {n}, got {list(agents)!r}")
+    return [int(a) - 1 for a in chosen]
+
+
+def _note_true_peak(result: SimulationResult, name: str, values: np.ndarray, ax, chosen: list[int]) -> None:
+    """Say so on the figure when the solution of the drawn followers peaks higher between the plotted
+    output times."""
     extrema = result.extrema
     if extrema is None or name not in extrema.peak or not np.isfinite(values).any():
         return
-    peak = extrema.peak[name]
-    i = int(np.argmax(peak))
+    peak = np.asarray(extrema.peak[name])[chosen]
+    k = int(np.argmax(peak))
+    i = chosen[k]
     shown = float(np.nanmax(np.abs(values)))
-    if not peak[i] > 1.05 * shown:
+    if not peak[k] > 1.05 * shown:
         return
     text = (
-        f"peak |{name}| over every solver step: {peak[i]:.3g} (follower {i + 1}, t = "
+        f"peak |{name}| over every solver step: {peak[k]:.3g} (follower {i + 1}, t = "
         f"{extrema.peak_time[name][i]:.4g} s); the plotted output grid reaches {shown:.3g}"
     )
     ax.text(0.99, 0.02, text, transform=ax.transAxes, ha="right", va="bottom", fontsize=7, color="0.25")

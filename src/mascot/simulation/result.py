@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -275,6 +276,84 @@ class SimulationResult:
         if signals is not None and name in signals:
             return signals[name]
         raise AttributeError(name)
+
+    def plot(self, signals: str | Sequence[str] = ("x", "dx", "u"), agents: Sequence[int] | None = None):
+        """A matplotlib Figure with one panel per signal (stacked, shared time axis).
+
+        Parameters
+        ----------
+        signals : str or sequence of str
+            Signal names (``result.signals``); ``x`` also shows the leader, dashed.
+        agents : sequence of int, optional
+            Followers to draw, numbered from 1 as in the legends (default all).
+        """
+        from matplotlib.figure import Figure
+
+        from ..plotting.figures import plot_signal
+
+        names = [signals] if isinstance(signals, str) else list(signals)
+        if not names:
+            raise ValueError("signals: expected at least one signal name")
+        for name in names:
+            self[name]  # unknown names fail here, with the list of those available
+        fig = Figure(figsize=(7.5, 2.6 * len(names) + 0.6), layout="constrained")
+        axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
+        for ax, name in zip(axes, names, strict=True):
+            plot_signal(self, name, ax, agents=agents, title=name)
+        for ax in axes[:-1]:
+            ax.set_xlabel("")
+        fig.suptitle(f"{self.attrs.get('problem', 'run')} / {self.attrs.get('controller', '')}: {self.status}")
+        return fig
+
+    def to_pandas(self, form: str = "long"):
+        """The (time, agent) signals as a pandas DataFrame.
+
+        ``form="long"``: one row per time and follower (columns ``time``, ``agent`` numbered from 1,
+        then one per signal); ``"wide"``: indexed by time, columns a MultiIndex (signal, agent).
+        """
+        import pandas as pd
+
+        if form not in ("long", "wide"):
+            raise ValueError(f"form: unknown option {form!r}; choose one of long, wide")
+        names = [k for k, v in self.signals.items() if np.ndim(v) == 2 and v.shape == self.signals["x"].shape]
+        n, steps = self.n_agents, self.t.size
+        if form == "wide":
+            columns = pd.MultiIndex.from_product([names, range(1, n + 1)], names=["signal", "agent"])
+            data = np.concatenate([self.signals[k] for k in names], axis=1)
+            return pd.DataFrame(data, index=pd.Index(self.t, name="time"), columns=columns)
+        frame = {"time": np.repeat(self.t, n), "agent": np.tile(np.arange(1, n + 1), steps)}
+        frame.update({k: self.signals[k].reshape(-1) for k in names})
+        return pd.DataFrame(frame)
+
+    def _repr_html_(self) -> str:
+        """A compact table for notebooks: status, steps, worst errors and peaks, the key settings."""
+        import html
+
+        rows = [
+            ("status", f"{self.status}: {self.message}"),
+            ("problem / controller", f"{self.attrs.get('problem', '?')} / {self.attrs.get('controller', '?')}"),
+            (
+                "horizon",
+                f"{self.attrs.get('t0', 0.0):g} to {self.stats.get('t_final', float('nan')):g} s "
+                f"(asked {self.attrs.get('t1', float('nan')):g} s)",
+            ),  # fmt: skip
+            (
+                "solver",
+                f"{self.attrs.get('solver_method', '')} rtol {self.attrs.get('solver_rtol', float('nan')):g}, "
+                f"{self.stats.get('steps', 0):,} steps, {self.stats.get('nfev', 0):,} evaluations",
+            ),  # fmt: skip
+        ]
+        if self.extrema is not None:
+            for name in ("dx", "u"):
+                if name in self.extrema.peak:
+                    peak = np.asarray(self.extrema.peak[name])
+                    i = int(np.argmax(peak))
+                    rows.append((f"peak |{name}| (every accepted step)", f"{peak[i]:.4g} (follower {i + 1})"))
+        if self.verification is not None:
+            rows.append(("verification", self.verification.summary()))
+        body = "".join(f"<tr><th style='text-align:left'>{html.escape(k)}</th><td style='text-align:left'>"
+                       f"{html.escape(str(v))}</td></tr>" for k, v in rows)  # fmt: skip
+        return f"<table><caption>SimulationResult: {self.n_agents} followers</caption>{body}</table>"
 
     def to_xarray(self):
         """An ``xarray.Dataset`` with dims (time, agent), units in attrs, metadata in attrs."""
