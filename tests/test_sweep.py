@@ -376,6 +376,9 @@ def test_cli_sweep_and_report(tmp_path, capsys):
     assert main(["sweep", str(spec), "--out", str(tmp_path / "s"), "--no-progress", "--workers", "1"]) == 0
     out = capsys.readouterr().out
     assert "sweep small: 16 runs in chunks of 3" in out and "16 runs computed (0 were on disk)" in out
+    page = (tmp_path / "s" / "index.html").read_text()  # one page: the study's tables and figures embedded
+    figures = list((tmp_path / "s").rglob("*.png"))
+    assert figures and page.count("data:image/png;base64,") == len(figures) and "https://" not in page
     assert main(["report", str(tmp_path / "s"), "--out", str(tmp_path / "r")]) == 0
     assert (tmp_path / "r" / "study.md").exists()
     assert main(["report", str(tmp_path / "missing")]) == 2

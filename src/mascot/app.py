@@ -310,6 +310,9 @@ def compare(
     (out / "comparison.md").write_text(text)
     for name, result in results.items():
         result.to_netcdf(out / f"results_{name}.nc")
+    from .htmlreport import write_index
+
+    write_index(out, f"mascot compare: {LABELS.get(case, case)}", [(text, out)], {"schemes": ", ".join(schemes)})
     return report
 
 
@@ -377,7 +380,8 @@ def summary_markdown(report: dict) -> str:
 # What ``run``, ``compare`` and ``reproduce`` write into a folder: removed before a new run writes
 # there, so that no figure of an earlier run is left beside the new ones.
 OUTPUT_PATTERNS = ("fig*.png", "fig*.pdf", "fig*.svg", "comparison*.png", "comparison*.pdf", "comparison*.svg",
-                   "metrics.json", "results*.nc", "summary.md", "comparison.json", "comparison.md")  # fmt: skip
+                   "metrics.json", "results*.nc", "summary.md", "comparison.json", "comparison.md",
+                   "index.html")  # fmt: skip
 
 
 class OutputError(ScenarioError):
@@ -517,4 +521,13 @@ def reproduce(
             text += "\n" + (out / "directions" / "report" / "study.md").read_text()
     if outcome is None or outcome.complete:
         (out / "summary.md").write_text(text)
+        from .htmlreport import write_index
+
+        sections = [(summary_markdown(r), out / case) for case, r in reports.items()]
+        sections.append(((out / "comparison" / "comparison.md").read_text(), out / "comparison"))
+        if outcome is not None:
+            sections.append(((out / "directions" / "report" / "study.md").read_text(), out / "directions" / "report"))
+        settings = {"rtol": rtol or REPRODUCE_RTOL, "atol": atol or REPRODUCE_ATOL, "method": method or "RK45",
+                    "alpha_dot": alpha_dot or "exact", "verify": verify}  # fmt: skip
+        write_index(out, "mascot reproduce: Mathematics 2022, 10, 2655", sections, settings)
     return Reproduction(reports, comparison, outcome, text)

@@ -391,6 +391,10 @@ def run_study(args) -> int:
         )
         return 128 + int(getattr(signal, outcome.interrupted))
     report = write_report(args.out, args.out / "report", formats=args.formats)
+    from .htmlreport import write_index
+
+    write_index(args.out, f"mascot sweep: {spec.name}", [(report.read_text(), report.parent)],
+                {"runs": spec.runs, "rtol": spec.solver.rtol, "atol": spec.solver.atol})  # fmt: skip
     print(report.read_text())
     print(
         f"{outcome.computed} runs computed ({outcome.runs - outcome.computed} were on disk) in "
