@@ -55,3 +55,14 @@ def test_the_html_summary_names_status_steps_and_peaks(short_run):
 def test_python_dash_m_mascot_is_the_mascot_command():
     done = subprocess.run([sys.executable, "-m", "mascot", "--version"], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0 and done.stdout.startswith("mascot ")
+
+
+def test_scenarios_and_sweeps_show_a_compact_table():
+    from mascot.scenario import builtin_scenario
+    from mascot.studies import builtin_sweep
+
+    scenario = builtin_scenario("case1")._repr_html_()
+    assert "Scenario case1" in scenario and "dead_zone: onset 0.0, omega 1.5" in scenario
+    assert "scheme1: rho1 50.0" in scenario and "4, 3 graph edges, 1 hearing the leader" in scenario
+    sweep = builtin_sweep("directions-case1")._repr_html_()
+    assert "256 (chunks of 4)" in sweep and "rtol 1e-08" in sweep and "<td style='text-align:left'>all</td>" in sweep

@@ -14,11 +14,12 @@ import platform
 import re
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 from . import __version__
 
-__all__ = ["markdown_html", "write_index"]
+__all__ = ["markdown_html", "write_index", "html_table"]
 
 FIGURE_TYPES = {".png": "image/png", ".svg": "image/svg+xml"}
 _STYLE = """
@@ -108,6 +109,21 @@ def markdown_html(text: str) -> str:
         k += 1
     flush()
     return "\n".join(out)
+
+
+def html_table(caption: str, rows: Sequence[tuple[str, object]]) -> str:
+    """A two-column table (name, value) for ``_repr_html_``."""
+    body = "".join(f"<tr><th style='text-align:left'>{html.escape(str(k))}</th><td style='text-align:left'>"
+                   f"{html.escape(str(v))}</td></tr>" for k, v in rows)  # fmt: skip
+    return f"<table><caption>{html.escape(caption)}</caption>{body}</table>"
+
+
+def _settings_line(table: dict) -> str:
+    """``type: key value, ...`` of a settings table."""
+    if isinstance(table, list):
+        return "; ".join(_settings_line(t) for t in table)
+    items = [f"{k} {v}" for k, v in table.items() if k != "type"]
+    return f"{table.get('type', '')}: " + ", ".join(items) if "type" in table else ", ".join(items)
 
 
 def _figure(path: Path, root: Path) -> str:

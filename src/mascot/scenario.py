@@ -91,6 +91,28 @@ class Scenario:
 
         return tomli_w.dumps(self.settings)
 
+    def _repr_html_(self) -> str:
+        """A compact table for notebooks: agents, graph, leader, fault, controller, solver, horizon."""
+        from .htmlreport import _settings_line, html_table
+
+        s = self.settings
+        controller = {k: v for k, v in s.get("controller", {}).items() if not isinstance(v, dict) and k != "name"}
+        rows = [
+            (
+                "followers",
+                f"{self.problem.n}, {int((self.problem.graph.adjacency != 0).sum())} graph edges, "
+                f"{int((self.problem.graph.pinning != 0).sum())} hearing the leader",
+            ),  # fmt: skip
+            ("leader", _settings_line(s.get("leader", {}))),
+            ("fault", _settings_line(s.get("fault", {"type": "none"}))),
+            ("controller", _settings_line({"type": controller.pop("scheme", "?"), **controller})),
+            ("solver", _settings_line(s.get("solver", {}))),
+            ("horizon", f"{self.t0:g} to {self.t1:g} s, output every {self.saveat:g} s"),
+        ]
+        if self.implementation.sampled:
+            rows.append(("implementation", f"sampled every {self.implementation.sample_period:g} s"))
+        return html_table(f"Scenario {self.name}", rows)
+
 
 class _Reader(Reader):
     error = ScenarioError

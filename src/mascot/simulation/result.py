@@ -327,7 +327,7 @@ class SimulationResult:
 
     def _repr_html_(self) -> str:
         """A compact table for notebooks: status, steps, worst errors and peaks, the key settings."""
-        import html
+        from ..htmlreport import html_table
 
         rows = [
             ("status", f"{self.status}: {self.message}"),
@@ -351,9 +351,7 @@ class SimulationResult:
                     rows.append((f"peak |{name}| (every accepted step)", f"{peak[i]:.4g} (follower {i + 1})"))
         if self.verification is not None:
             rows.append(("verification", self.verification.summary()))
-        body = "".join(f"<tr><th style='text-align:left'>{html.escape(k)}</th><td style='text-align:left'>"
-                       f"{html.escape(str(v))}</td></tr>" for k, v in rows)  # fmt: skip
-        return f"<table><caption>SimulationResult: {self.n_agents} followers</caption>{body}</table>"
+        return html_table(f"SimulationResult: {self.n_agents} followers", rows)
 
     def to_xarray(self):
         """An ``xarray.Dataset`` with dims (time, agent), units in attrs, metadata in attrs."""

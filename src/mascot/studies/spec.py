@@ -169,6 +169,30 @@ class Sweep:
         digest.update(__version__.encode())
         return digest.hexdigest()[:16]
 
+    def _repr_html_(self) -> str:
+        """A compact table for notebooks: runs, what varies, tolerances, verification."""
+        from ..htmlreport import html_table
+
+        s = self.settings
+        rows = [
+            ("base", s["base"]),
+            ("runs", f"{self.runs:,} (chunks of {self.chunk_size})"),
+            ("sign patterns", s["directions"] + (f", a sample of {s['patterns']}" if "patterns" in s else "")),
+            ("grid", ", ".join(f"{k} ({len(v)})" for k, v in s["grid"].items()) or "none"),
+            (
+                "random draws",
+                f"{s['random']['draws']} of {', '.join(self.random_keys)}" if self.random_keys else "none",
+            ),  # fmt: skip
+            ("horizon", f"{self.t1:g} s"),
+            (
+                "solver",
+                f"{self.solver.method} rtol {self.solver.rtol:g}, atol {self.solver.atol:g}, "
+                f"at most {self.solver.max_steps:,} steps",
+            ),  # fmt: skip
+            ("verify", s.get("verify", False)),
+        ]
+        return html_table(f"Sweep {self.name}", rows)
+
     def metadata(self) -> dict:
         """What reports need to know about the table: agents, the varied keys, directions."""
         return {
