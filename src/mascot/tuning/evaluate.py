@@ -19,8 +19,13 @@ import numpy as np
 
 from ..analysis.studies import row_error, row_outcome
 from ..problem.faults import Chain, NoFault, Saturation
+from .spec import CONSTRAINTS, RUN_METRICS
 
-__all__ = ["evaluate_trial", "saturated", "run_values"]
+__all__ = ["evaluate_trial", "saturated", "run_values", "shortfall", "UNMET"]
+
+# A constraint's shortfall in a run that did not finish (or, for the saturated run, did not reach t1):
+# larger than any near miss, in the same decades as the graded ones.
+UNMET = 5.0
 
 _SCENARIOS: dict = {}
 
@@ -58,8 +63,6 @@ def _scenario(task: dict):
 
 def run_values(row: dict, band: float, horizon: float) -> dict:
     """What a trial keeps of one run: status, outcome, error, and every run metric."""
-    from .spec import RUN_METRICS
-
     out = {
         "status": row["status"],
         "outcome": row_outcome(row, band),
@@ -76,18 +79,47 @@ def run_values(row: dict, band: float, horizon: float) -> dict:
     return out
 
 
-def _violated(values: dict, constraints: dict, saturated_too: bool = True) -> str | None:
+def shortfall(v: dict, name: str, constraints: dict, t0: float, horizon: float) -> float:
+    """How far one run ``v`` (``run_values``) is from meeting constraint ``name``: 0 when it meets it,
+    else graded so that an optimiser can tell a near miss from a wild one: decades above the bound (at
+    most 2) for a run that reached t1, and 2 to UNMET by how much of the horizon it missed for one
+    that stopped ("finishes": the share of the horizon missed)."""
+
+    def reached(t_final: float) -> float:
+        return min(max((t_final - t0) / horizon, 0.0), 1.0) if math.isfinite(t_final) else 0.0
+
+    def unfinished(t_final: float) -> float:
+        return 2.0 + (UNMET - 2.0) * (1.0 - reached(t_final))
+
+    if name == "finishes":
+        return 0.0 if v["status"] == "success" else 1.0 - reached(v["t_final"])
+    if v["status"] != "success":
+        return unfinished(v["t_final"])
+    if name == "peak_abs_u":
+        peak, bound = v["peak_abs_u"], constraints["peak_abs_u"]
+        if peak <= bound:
+            return 0.0
+        return min(math.log10(peak / bound), 2.0) if math.isfinite(peak) else 2.0
+    if name == "tracks":
+        outcome, error, t_final = v["outcome"], v["error"], v["t_final"]
+    else:
+        outcome = v.get("saturated_outcome")
+        error, t_final = v.get("saturated_error", math.nan), v.get("saturated_t_final", t0)
+    if outcome == "tracked":
+        return 0.0
+    if outcome != "bounded" or not math.isfinite(error):
+        return unfinished(t_final)
+    return min(max(math.log10(error / constraints["band"]), 1e-3), 2.0)
+
+
+def _violated(values: dict, constraints: dict, t0: float, horizon: float, saturated_too: bool = True) -> str | None:
     """The first constraint one run breaks (None when it meets them all; ``saturated_too=False``: all
     but the saturated run's, which is not run yet)."""
-    if constraints.get("finishes") and values["status"] != "success":
-        return "finishes"
-    if constraints.get("tracks") and values["outcome"] != "tracked":
-        return "tracks"
-    u_max = constraints.get("peak_abs_u")
-    if u_max and not values["peak_abs_u"] <= u_max:
-        return "peak_abs_u"
-    if saturated_too and constraints.get("saturated_tracks") and values.get("saturated_outcome") != "tracked":
-        return "saturated_tracks"
+    for name in CONSTRAINTS:
+        if not constraints.get(name) or (name == "saturated_tracks" and not saturated_too):
+            continue
+        if shortfall(values, name, constraints, t0, horizon) > 0:
+            return name
     return None
 
 
@@ -141,7 +173,8 @@ def evaluate_trial(task: dict) -> dict:
         )
         row = simulate_batch(scenario.problem, scenario.controller, [variation], **kwargs).rows[0]
         values = {"run": run, **run_values(row, constraints["band"], horizon)}
-        if sat_problem is not None and (not prune.get("enabled") or _violated(values, constraints, False) is None):
+        others_met = _violated(values, constraints, scenario.t0, horizon, saturated_too=False) is None
+        if sat_problem is not None and (not prune.get("enabled") or others_met):
             sat_row = simulate_batch(sat_problem, scenario.controller, [variation], **kwargs).rows[0]
             values["saturated_outcome"] = row_outcome(sat_row, constraints["band"])
             values["saturated_error"] = row_error(sat_row)
@@ -149,7 +182,7 @@ def evaluate_trial(task: dict) -> dict:
         done.append(values)
         if not prune.get("enabled") or len(done) == len(task["runs"]):
             continue  # after the last run there is nothing left to save: the trial is complete
-        broken = _violated(values, constraints)
+        broken = _violated(values, constraints, scenario.t0, horizon)
         if broken is not None:
             reason = f"{broken} fails in run {run}"
             break

@@ -38,15 +38,12 @@ import numpy as np
 from .. import __version__
 from ..registry import plugin_modules
 from ..studies.execute import _DaskExecutor, _Interrupted, _ProcessExecutor
-from .evaluate import evaluate_trial
+from .evaluate import UNMET, evaluate_trial, shortfall
 from .spec import Tuning, TuningError
 
 __all__ = ["tune", "TuneOutcome", "read_trials", "scenario_toml"]
 
 JOURNAL = "study.journal"
-# A constraint's shortfall in a run that did not finish (or, for the saturated run, did not reach t1):
-# larger than any near miss, in the same decades as the graded ones.
-UNMET = 5.0
 TRIALS = "trials.parquet"
 
 
@@ -201,44 +198,17 @@ def _summary(tuning: Tuning, runs: list[dict], pruned: str | None) -> dict:
     """A trial's objectives, constraint violations and statistics from the runs it evaluated."""
     total = tuning.evaluation.runs
     finished = [v for v in runs if v["status"] == "success"]
-    c = tuning.constraints
-    band = c["band"]
     t0, horizon = tuning.scenario.t0, tuning.evaluation.t1 - tuning.scenario.t0
-
-    def reached(t_final: float) -> float:
-        """The share of the horizon a run covered."""
-        return min(max((t_final - t0) / horizon, 0.0), 1.0) if math.isfinite(t_final) else 0.0
-
-    def unfinished(t_final: float) -> float:
-        """Shortfall of a run that stopped at ``t_final``: from UNMET (at once) down to 2 (at the end)."""
-        return 2.0 + (UNMET - 2.0) * (1.0 - reached(t_final))
-
-    def shortfall(v: dict, name: str) -> float:
-        """How far one run is from meeting a constraint: 0 when it meets it, else graded so that an
-        optimiser can tell a near miss from a wild one: decades above the bound (at most 2) for a run
-        that reached t1, and 2 to UNMET by how much of the horizon it missed for one that stopped."""
-        if name == "finishes":
-            return 0.0 if v["status"] == "success" else 1.0 - reached(v["t_final"])
-        if v["status"] != "success":
-            return unfinished(v["t_final"])
-        if name == "peak_abs_u":
-            return min(max(0.0, math.log10(max(v["peak_abs_u"], 1e-300) / c["peak_abs_u"])), 2.0)
-        if name == "tracks":
-            outcome, error, t_final = v["outcome"], v["error"], v["t_final"]
-        else:
-            outcome = v.get("saturated_outcome")
-            error, t_final = v.get("saturated_error", math.nan), v.get("saturated_t_final", t0)
-        if outcome == "tracked":
-            return 0.0
-        if outcome != "bounded" or not math.isfinite(error):
-            return unfinished(t_final)
-        return min(max(math.log10(error / band), 1e-3), 2.0)
 
     # Each constraint's violation: the mean shortfall over the whole set, a run not evaluated (the
     # trial was pruned before it) counting as unmet; 0 means every run meets it.
     unmet = {"finishes": 1.0}
     violations = [
-        (sum(shortfall(v, name) for v in runs) + (total - len(runs)) * unmet.get(name, UNMET)) / total
+        (
+            sum(shortfall(v, name, tuning.constraints, t0, horizon) for v in runs)
+            + (total - len(runs)) * unmet.get(name, UNMET)
+        )
+        / total  # fmt: skip
         for name in tuning.constraint_names
     ]
     values = []

@@ -114,7 +114,9 @@ RUN_METRICS = (
 # Metrics of the whole set (maximised).
 SET_METRICS = ("tracking_rate", "finished_rate")
 AGGREGATES = ("worst", "mean")
-CONSTRAINT_KEYS = ("finishes", "tracks", "peak_abs_u", "saturated_tracks", "band")
+# The constraints, in the order they are judged and listed.
+CONSTRAINTS = ("finishes", "tracks", "peak_abs_u", "saturated_tracks")
+CONSTRAINT_KEYS = (*CONSTRAINTS, "band")
 VALIDATE_KEYS = ("enabled", "rtol", "atol", "max_steps", "verify", "verify_rounds", "chunk_size")
 # Trials beyond this are almost certainly a typo.
 MAX_TRIALS = 100_000
@@ -212,16 +214,9 @@ class Tuning:
         return self.settings["sampler"]
 
     @property
-    def constrained(self) -> bool:
-        """Some constraint applies."""
-        c = self.constraints
-        return bool(c["finishes"] or c["tracks"] or c["peak_abs_u"] or c["saturated_tracks"])
-
-    @property
     def constraint_names(self) -> tuple[str, ...]:
         """The constraints that apply, in a fixed order."""
-        c = self.constraints
-        return tuple(k for k in ("finishes", "tracks", "peak_abs_u", "saturated_tracks") if c[k])
+        return tuple(k for k in CONSTRAINTS if self.constraints[k])
 
     def parameter_names(self) -> list[str]:
         """Every optimiser parameter, in order."""
