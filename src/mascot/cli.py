@@ -93,6 +93,21 @@ def _verify_choice(text: str):
     return value
 
 
+def _study_options(parser, what: str, builtin: tuple[str, ...], dask_help: str) -> None:
+    """The arguments ``mascot sweep`` and ``mascot tune`` share: the file, the folder, where to run."""
+    parser.add_argument("spec", help=f"a {what} file, or a built-in one ({', '.join(builtin)})")
+    parser.add_argument("--out", type=Path, required=True, help=f"output folder (resumed if it holds this {what})")
+    parser.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    parser.add_argument("--dask", default=None, metavar="ADDRESS", help=dask_help)
+    parser.add_argument("--formats", type=_formats, default=("png",), help="figure formats of the report")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    parser.add_argument(
+        "--allow-python",
+        action="store_true",
+        help="allow Python hooks in the base scenario (they run code from outside the file)",
+    )
+
+
 def _positive_float(text: str) -> float:
     try:
         value = float(text)
@@ -213,17 +228,12 @@ def build_parser() -> argparse.ArgumentParser:
         "study report DIR/report/ (study.md and figures). An interrupted sweep (Ctrl-C, SIGTERM) keeps every "
         "finished chunk; the same command resumes it.",
     )
-    sweep.add_argument("spec", help=f"a sweep file, or a built-in sweep ({', '.join(BUILTIN_SWEEPS)})")
-    sweep.add_argument("--out", type=Path, required=True, help="output folder (resumed if it holds this sweep)")
-    sweep.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
-    sweep.add_argument(
-        "--dask",
-        default=None,
-        metavar="ADDRESS",
-        help="send the chunks to the Dask scheduler at ADDRESS (e.g. tcp://host:8786), or 'local' for a LocalCluster",
+    _study_options(
+        sweep,
+        "sweep",
+        BUILTIN_SWEEPS,
+        "send the chunks to the Dask scheduler at ADDRESS (e.g. tcp://host:8786), or 'local' for a LocalCluster",
     )
-    sweep.add_argument("--formats", type=_formats, default=("png",), help="figure formats of the report")
-    sweep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     sweep.add_argument(
         "--verify",
         type=_verify_choice,
@@ -231,11 +241,6 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="all|none|N",
         help="re-run every run (all), none, or a seeded sample of N runs at rtol and atol / 100; a run whose "
         "outcome class changes is inconclusive (overrides the sweep file's verify)",
-    )
-    sweep.add_argument(
-        "--allow-python",
-        action="store_true",
-        help="allow Python hooks in the base scenario (they run code from outside the file)",
     )
 
     tune = sub.add_parser(
@@ -249,23 +254,13 @@ def build_parser() -> argparse.ArgumentParser:
         "and DIR/report/ (summary.md, figures). Stopped at any moment (Ctrl-C, SIGTERM, SIGKILL), the same "
         "command resumes it with no trial lost or repeated.",
     )
-    tune.add_argument("spec", help=f"a tuning file, or a built-in one ({', '.join(BUILTIN_TUNINGS)})")
-    tune.add_argument("--out", type=Path, required=True, help="output folder (resumed if it holds this tuning)")
-    tune.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
-    tune.add_argument(
-        "--dask",
-        default=None,
-        metavar="ADDRESS",
-        help="evaluate the trials on the Dask scheduler at ADDRESS, or 'local' for a LocalCluster",
+    _study_options(
+        tune,
+        "tuning",
+        BUILTIN_TUNINGS,
+        "evaluate the trials on the Dask scheduler at ADDRESS, or 'local' for a LocalCluster",
     )
     tune.add_argument("--no-validate", action="store_true", help="skip the validation sweeps of the chosen parameters")
-    tune.add_argument("--formats", type=_formats, default=("png",), help="figure formats of the report")
-    tune.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    tune.add_argument(
-        "--allow-python",
-        action="store_true",
-        help="allow Python hooks in the base scenario (they run code from outside the file)",
-    )
 
     report = sub.add_parser(
         "report",

@@ -300,15 +300,53 @@ def _part_path(out: Path, index: int) -> Path:
     return out / PARTS / f"part-{index:05d}.parquet"
 
 
+def resolve_workers(workers: int | None, error: type[Exception]) -> int:
+    """``workers``, or one per core when None; ``error`` when it is not a positive integer."""
+    workers = (os.cpu_count() or 1) if workers is None else int(workers)
+    if workers < 1:
+        raise error(f"workers: expected a positive integer, got {workers}")
+    return workers
+
+
+def write_atomically(path: Path, write) -> None:
+    """``write(tmp)`` to a temporary name beside ``path``, then rename: the file appears only complete."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    write(tmp)
+    os.replace(tmp, path)
+
+
+def folder_fingerprint(out: Path) -> str | None:
+    """The fingerprint in ``out/manifest.json`` (None when there is none or it cannot be read)."""
+    try:
+        return json.loads((out / "manifest.json").read_text()).get("fingerprint")
+    except (OSError, ValueError, AttributeError):
+        return None
+
+
+def claim_folder(out: Path, manifest: dict, files: dict[str, str], what: str, error: type[Exception]) -> None:
+    """Make ``out`` the folder of the work with ``manifest["fingerprint"]``: a new folder gets ``files``
+    and the manifest; a folder of the same work is resumed; a folder of other work is refused."""
+    if (out / "manifest.json").exists():
+        old = folder_fingerprint(out)
+        if old != manifest["fingerprint"]:
+            raise error(
+                f"{out}: holds another {what} (fingerprint {old!r}, this one {manifest['fingerprint']!r}); "
+                "choose another --out or remove the folder"
+            )
+        return
+    out.mkdir(parents=True, exist_ok=True)
+    for name, text in files.items():
+        (out / name).write_text(text)
+    (out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
+
+
 def _write_parquet(rows: list[dict], path: Path, metadata: dict) -> None:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     table = pa.Table.from_pylist(rows)
     table = table.replace_schema_metadata({METADATA_KEY: json.dumps(metadata).encode()})
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    pq.write_table(table, tmp)
-    os.replace(tmp, path)
+    write_atomically(path, lambda tmp: pq.write_table(table, tmp))
 
 
 def _part_done(path: Path, fingerprint: str, runs: range) -> bool:
@@ -357,22 +395,9 @@ def _prepare(sweep: Sweep, out: Path) -> None:
         "chunk_size": sweep.chunk_size,
         "mascot_version": __version__,
     }
-    path = out / "manifest.json"
-    if path.exists():
-        try:
-            old = json.loads(path.read_text())
-        except (OSError, ValueError):
-            old = {}
-        if old.get("fingerprint") != manifest["fingerprint"]:
-            raise SweepError(
-                f"{out}: holds another sweep (fingerprint {old.get('fingerprint')!r}, this one "
-                f"{manifest['fingerprint']!r}); choose another --out or remove the folder"
-            )
-        return
-    (out / PARTS).mkdir(parents=True, exist_ok=True)
-    (out / "sweep.toml").write_text(sweep.to_toml())
-    (out / "base.toml").write_text(sweep.scenario.to_toml())
-    path.write_text(json.dumps(manifest, indent=2) + "\n")
+    files = {"sweep.toml": sweep.to_toml(), "base.toml": sweep.scenario.to_toml()}
+    claim_folder(out, manifest, files, "sweep", SweepError)
+    (out / PARTS).mkdir(exist_ok=True)
 
 
 def _combine(out: Path, chunks: int, metadata: dict) -> Path:
@@ -385,9 +410,7 @@ def _combine(out: Path, chunks: int, metadata: dict) -> Path:
     table = pa.Table.from_pandas(frame, preserve_index=False)
     table = table.replace_schema_metadata({METADATA_KEY: json.dumps(metadata).encode()})
     path = out / TABLE
-    tmp = path.with_name(f".{TABLE}.{os.getpid()}.tmp")
-    pq.write_table(table, tmp)
-    os.replace(tmp, path)
+    write_atomically(path, lambda tmp: pq.write_table(table, tmp))
     return path
 
 
@@ -422,9 +445,7 @@ def run_sweep(
     """
     start = time.perf_counter()
     out = Path(out)
-    workers = (os.cpu_count() or 1) if workers is None else int(workers)
-    if workers < 1:
-        raise SweepError(f"workers: expected a positive integer, got {workers}")
+    workers = resolve_workers(workers, SweepError)
     _prepare(sweep, out)
     metadata = sweep.metadata()
     size = sweep.chunk_size

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import signal
 import time
 import warnings
@@ -37,7 +36,15 @@ import numpy as np
 
 from .. import __version__
 from ..registry import plugin_modules
-from ..studies.execute import _DaskExecutor, _Interrupted, _ProcessExecutor
+from ..studies.execute import (
+    _DaskExecutor,
+    _Interrupted,
+    _ProcessExecutor,
+    claim_folder,
+    folder_fingerprint,
+    resolve_workers,
+    write_atomically,
+)
 from .evaluate import UNMET, evaluate_trial, shortfall
 from .spec import Tuning, TuningError
 
@@ -122,29 +129,13 @@ def _distributions(tuning: Tuning) -> dict:
 # ------------------------------------------------------------------------------ files
 def _prepare(tuning: Tuning, out: Path) -> None:
     manifest = {"fingerprint": tuning.fingerprint, "name": tuning.name, "mascot_version": __version__}
-    path = out / "manifest.json"
-    if path.exists():
-        try:
-            old = json.loads(path.read_text())
-        except (OSError, ValueError):
-            old = {}
-        if old.get("fingerprint") != manifest["fingerprint"]:
-            raise TuningError(
-                f"{out}: holds another tuning (fingerprint {old.get('fingerprint')!r}, this one "
-                f"{manifest['fingerprint']!r}); choose another --out or remove the folder"
-            )
-        return
-    out.mkdir(parents=True, exist_ok=True)
+    files = {"tuning.toml": tuning.to_toml(), "base.toml": tuning.scenario.to_toml()}
+    claim_folder(out, manifest, files, "tuning", TuningError)
     (out / "trial-runs").mkdir(exist_ok=True)
-    (out / "tuning.toml").write_text(tuning.to_toml())
-    (out / "base.toml").write_text(tuning.scenario.to_toml())
-    path.write_text(json.dumps(manifest, indent=2) + "\n")
 
 
 def _write_frame(frame, path: Path) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    frame.to_parquet(tmp, index=False)
-    os.replace(tmp, path)
+    write_atomically(path, lambda tmp: frame.to_parquet(tmp, index=False))
 
 
 def scenario_toml(tuning: Tuning, params: dict, name: str) -> str:
@@ -421,8 +412,7 @@ def _validate(tuning: Tuning, out: Path, number: int, workers: int, dask: str | 
     for label, base, name in runs:
         sweep = tuning.validation_sweep(base, f"{tuning.name}-validate-{label}")
         folder = out / "validation" / name
-        manifest = folder / "manifest.json"
-        if manifest.exists() and json.loads(manifest.read_text()).get("fingerprint") != sweep.fingerprint:
+        if (folder / "manifest.json").exists() and folder_fingerprint(folder) != sweep.fingerprint:
             shutil.rmtree(folder)  # validated under other [validate] settings: derived data, computed again
         done = run_sweep(sweep, folder, workers=workers, dask=dask, progress=progress)
         if done.interrupted:
@@ -508,9 +498,7 @@ def tune(
     optuna = _optuna()
     start = time.perf_counter()
     out = Path(out)
-    workers = (os.cpu_count() or 1) if workers is None else int(workers)
-    if workers < 1:
-        raise TuningError(f"workers: expected a positive integer, got {workers}")
+    workers = resolve_workers(workers, TuningError)
     _prepare(tuning, out)
     storage = optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(str(out / JOURNAL)))
     study = optuna.create_study(
