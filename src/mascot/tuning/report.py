@@ -122,28 +122,13 @@ def tuning_markdown(tuning: Tuning, frame, baseline: dict, validation: dict | No
             f"## Validation on the full set: {tuned['runs']} runs by the sweep engine at rtol {tuned['rtol']:g}"
             f"{verified}",
             "",
-            "| outcome | base parameters | chosen parameters |",
-            "|---|---|---|",
         ]
-        names = sorted(set(tuned["outcomes"]) | set(base["outcomes"]), key=_outcome_order)
-        for name in names:
-            lines.append(f"| {name} | {base['outcomes'].get(name, 0)} | {tuned['outcomes'].get(name, 0)} |")
-        lines.append(f"| worst error of the finished runs | {_fmt(base['worst_error_finished'])} | "
-                     f"{_fmt(tuned['worst_error_finished'])} |")  # fmt: skip
-        lines.append(f"| worst peak \\|u\\| of the finished runs | {_fmt(base['worst_peak_abs_u_finished'])} | "
-                     f"{_fmt(tuned['worst_peak_abs_u_finished'])} |")  # fmt: skip
-        lines.append("")
+        lines += _outcome_table(base, tuned, peaks=True)
         if "tuned_saturated" in validation:
-            sat_tuned, sat_base = validation["tuned_saturated"], validation["base_saturated"]
             u_max = tuning.constraints["saturated_tracks"]
             lines += [f"With |uF| <= {u_max:g} chained after the fault (`best-saturated.toml`, `base-saturated.toml`):",
-                      "", "| outcome | base parameters | chosen parameters |", "|---|---|---|"]  # fmt: skip
-            names = sorted(set(sat_tuned["outcomes"]) | set(sat_base["outcomes"]), key=_outcome_order)
-            for name in names:
-                lines.append(f"| {name} | {sat_base['outcomes'].get(name, 0)} | {sat_tuned['outcomes'].get(name, 0)} |")
-            lines.append(f"| worst error of the finished runs | {_fmt(sat_base['worst_error_finished'])} | "
-                         f"{_fmt(sat_tuned['worst_error_finished'])} |")  # fmt: skip
-            lines.append("")
+                      ""]  # fmt: skip
+            lines += _outcome_table(validation["base_saturated"], validation["tuned_saturated"], peaks=False)
         if tuned["not_tracked"]:
             shown = ", ".join(f"`{p}`" for p in tuned["not_tracked"][:40])
             more = f" and {len(tuned['not_tracked']) - 40} more" if len(tuned["not_tracked"]) > 40 else ""
@@ -166,6 +151,18 @@ def tuning_markdown(tuning: Tuning, frame, baseline: dict, validation: dict | No
     if figures:
         lines += ["## Figures", ""] + [f"- [{name}]({name})" for name in figures] + [""]
     return "\n".join(lines)
+
+
+def _outcome_table(base: dict, tuned: dict, peaks: bool) -> list[str]:
+    """Outcome counts and worst values of the base and the chosen parameters' validation sweeps."""
+    lines = ["| outcome | base parameters | chosen parameters |", "|---|---|---|"]
+    names = sorted(set(tuned["outcomes"]) | set(base["outcomes"]), key=_outcome_order)
+    lines += [f"| {name} | {base['outcomes'].get(name, 0)} | {tuned['outcomes'].get(name, 0)} |" for name in names]
+    rows = [("worst error of the finished runs", "worst_error_finished")]
+    if peaks:
+        rows.append(("worst peak \\|u\\| of the finished runs", "worst_peak_abs_u_finished"))
+    lines += [f"| {label} | {_fmt(base[key])} | {_fmt(tuned[key])} |" for label, key in rows]
+    return [*lines, ""]
 
 
 def _chosen_note(tuning: Tuning, pareto) -> str:
