@@ -240,18 +240,24 @@ def longer_reference(tmp_path_factory):
     return spec, read_trials(folder / "tune")
 
 
+def _start_and_wait(spec: Path, out: Path, told: int, **popen):
+    """Start ``mascot tune`` on 2 workers and return once ``told`` trials are in its journal."""
+    command = [sys.executable, "-m", "mascot.cli", "tune", str(spec), "--out", str(out), "--no-progress"]
+    command += ["--workers", "2"]
+    process = subprocess.Popen(command, **popen)
+    journal = out / JOURNAL
+    deadline = time.monotonic() + 180
+    while time.monotonic() < deadline and not (journal.exists() and journal.read_text().count('"op_code":6') >= told):
+        time.sleep(0.02)
+    return command, process
+
+
 def test_a_sigkilled_tuning_resumes_with_no_trial_lost_or_repeated(tmp_path, longer_reference):
     psutil = pytest.importorskip("psutil")
     spec, reference = longer_reference
     out = tmp_path / "tune"
-    command = [sys.executable, "-m", "mascot.cli", "tune", str(spec), "--out", str(out), "--no-progress"]
-    command += ["--workers", "2"]
-    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    journal = out / JOURNAL
-    deadline = time.monotonic() + 180
     # Kill once some trials are told and others are still being evaluated.
-    while time.monotonic() < deadline and not (journal.exists() and journal.read_text().count('"op_code":6') >= 6):
-        time.sleep(0.02)
+    command, process = _start_and_wait(spec, out, told=6, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     family = psutil.Process(process.pid).children(recursive=True)
     process.kill()
     process.wait(timeout=10)
@@ -269,13 +275,7 @@ def test_a_sigkilled_tuning_resumes_with_no_trial_lost_or_repeated(tmp_path, lon
 def test_a_tuning_stopped_by_sigterm_exits_143_and_resumes_to_the_same_table(tmp_path, longer_reference):
     spec, reference = longer_reference
     out = tmp_path / "tune"
-    command = [sys.executable, "-m", "mascot.cli", "tune", str(spec), "--out", str(out), "--no-progress"]
-    command += ["--workers", "2"]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    journal = out / JOURNAL
-    deadline = time.monotonic() + 180
-    while time.monotonic() < deadline and not (journal.exists() and journal.read_text().count('"op_code":6') >= 4):
-        time.sleep(0.02)
+    command, process = _start_and_wait(spec, out, told=4, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     process.send_signal(signal.SIGTERM)
     _, err = process.communicate(timeout=60)
     assert process.returncode == 143, err
