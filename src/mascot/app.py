@@ -512,22 +512,21 @@ def reproduce(
     comparison = compare(
         "case2", DEFAULT_SCHEMES, out / "comparison", solver=capped, formats=formats, progress=progress
     )
-    text = "\n".join(summary_markdown(r) for r in reports.values())
-    text += "\n" + (out / "comparison" / "comparison.md").read_text()
+    # (markdown, folder of its figures): summary.md joins the markdown, index.html shows both.
+    sections = [(summary_markdown(r), out / case) for case, r in reports.items()]
+    sections.append(((out / "comparison" / "comparison.md").read_text(), out / "comparison"))
     outcome = None
     if directions:
         outcome = run_direction_study(out / "directions", formats=formats, progress=progress)
         if outcome.complete:
-            text += "\n" + (out / "directions" / "report" / "study.md").read_text()
+            report = out / "directions" / "report"
+            sections.append(((report / "study.md").read_text(), report))
+    text = "\n".join(markdown for markdown, _ in sections)
     if outcome is None or outcome.complete:
         (out / "summary.md").write_text(text)
         from .htmlreport import write_index
 
-        sections = [(summary_markdown(r), out / case) for case, r in reports.items()]
-        sections.append(((out / "comparison" / "comparison.md").read_text(), out / "comparison"))
-        if outcome is not None:
-            sections.append(((out / "directions" / "report" / "study.md").read_text(), out / "directions" / "report"))
-        settings = {"rtol": rtol or REPRODUCE_RTOL, "atol": atol or REPRODUCE_ATOL, "method": method or "RK45",
+        settings = {"rtol": rtol or REPRODUCE_RTOL, "atol": atol or REPRODUCE_ATOL, "method": capped.method,
                     "alpha_dot": alpha_dot or "exact", "verify": verify}  # fmt: skip
         write_index(out, "mascot reproduce: Mathematics 2022, 10, 2655", sections, settings)
     return Reproduction(reports, comparison, outcome, text)
