@@ -1,4 +1,4 @@
-"""The command line and the README's example (so it cannot rot)."""
+"""The command line, and the README's and the docs' examples (so they cannot rot)."""
 
 import json
 import re
@@ -23,10 +23,10 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     assert (tmp_path / "case1-mixed.png").stat().st_size > 10_000
 
 
-def test_readme_sweep_example_expands_to_the_stated_runs():
+def test_docs_sweep_example_expands_to_the_stated_runs():
     from mascot.studies import loads_sweep
 
-    text = (ROOT / "README.md").read_text()
+    text = (ROOT / "docs" / "guide" / "sweeps.md").read_text()
     (block,) = [b for b in re.findall(r"```toml\n(.*?)```", text, flags=re.S) if "[random.vary]" in b]
     sweep = loads_sweep(block, source="my-sweep.toml")
     assert sweep.runs == 16 * 3 * 2 * 10
@@ -40,10 +40,10 @@ def test_readme_sweep_example_expands_to_the_stated_runs():
     assert [row["status"] for row in batch.rows] == ["success", "success"]
 
 
-def test_readme_tuning_example_reads_as_stated():
+def test_docs_tuning_example_reads_as_stated():
     from mascot.tuning import loads_tuning
 
-    text = (ROOT / "README.md").read_text()
+    text = (ROOT / "docs" / "guide" / "tuning.md").read_text()
     (block,) = [b for b in re.findall(r"```toml\n(.*?)```", text, flags=re.S) if "[search]" in b]
     tuning = loads_tuning(block, source="my-tuning.toml")
     assert tuning.evaluation.runs == 16 and tuning.validation_sweep("case1", "v").runs == 256
@@ -52,11 +52,11 @@ def test_readme_tuning_example_reads_as_stated():
     assert [o.name for o in tuning.objectives] == ["tracking_rate"] and tuning.sampler == "tpe"
 
 
-def test_readme_scenario_example_loads_and_runs():
+def test_docs_scenario_example_loads_and_runs():
     import mascot
     from mascot.scenario import loads_scenario
 
-    text = (ROOT / "README.md").read_text()
+    text = (ROOT / "docs" / "guide" / "scenario-files.md").read_text()
     block = next(b for b in re.findall(r"```toml\n(.*?)```", text, flags=re.S) if "[agents]" in b)
     sc = loads_scenario(block, source="three-ships.toml")
     assert sc.problem.n == 3 and sc.problem.actuator.time_varying

@@ -119,11 +119,26 @@ class _Reader(Reader):
 
 
 # ------------------------------------------------------------------------------ sections
-AGENT_KEYS = ("count", "x0", "v0", "a1", "a2", "f", "g", "delta1", "delta2", "parameters")
+# The keys of the hand-read sections with what each means: the reader accepts exactly these, and
+# the scenario-file reference of the docs is written from them (mascot.keyref).
+AGENT_KEYS = {
+    "count": "number of followers, when x0 is one number that every follower starts at",
+    "x0": "initial positions x_i(0): one per follower (their count is n), or one number with count",
+    "v0": "initial velocities v_i(0): a number or one per follower (default 0)",
+    "a1": "first-layer input gains a_i1 of eq. (1), sign included (the unknown control direction): "
+    "a nonzero number or one per follower",
+    "a2": "second-layer input gains a_i2 of eq. (1), sign included: a nonzero number or one per follower",
+    "f": "f_i(x, v) of eq. (1): an expression of x, v and the named parameters (or one per follower); "
+    "{python = 'module:function'} with --allow-python; default 0",
+    "g": "g_i(x, v) of eq. (1), as f",
+    "delta1": "the disturbance Delta_i1(t) of eq. (1): an expression of t (or one per follower); default 0",
+    "delta2": "the disturbance Delta_i2(t) of eq. (1), as delta1",
+    "parameters": "a table of named numbers (each a number or one per follower) that the expressions use",
+}
 
 
 def _agents(r: _Reader, raw, allow_python: bool) -> tuple[dict, Agents]:
-    raw = r.table(raw, "agents", AGENT_KEYS, required=("x0", "a1", "a2"))
+    raw = r.table(raw, "agents", tuple(AGENT_KEYS), required=("x0", "a1", "a2"))
     if isinstance(raw["x0"], list):
         n = len(raw["x0"])
     elif r.number(raw["x0"], "agents.x0") is not None and "count" in raw:
@@ -189,8 +204,24 @@ def _python_hook(r: _Reader, target, path: str, allow_python: bool):
     return func
 
 
+GRAPH_KEYS = {
+    "laplacian": "the Laplacian L = D - A of the followers, one row per follower (with pinning)",
+    "pinning": "the diagonal of B: b_i > 0 when follower i receives the leader (with laplacian)",
+    "edges": "[[source, target], [source, target, weight], ...]: target receives from source "
+    "(followers numbered from 0; weight 1 when left out)",
+    "leader": "with edges: the followers that receive the leader (default [0])",
+    "builder": "a graph builder by name, with its own keys (below)",
+}
+
+
+def graph_keys() -> tuple[str, ...]:
+    """Every key of [graph]: the three forms and the keys of every registered builder."""
+    extra = [name for _, spec in GRAPH_BUILDERS.items() for name in spec.params]
+    return tuple(dict.fromkeys([*GRAPH_KEYS, *extra]))
+
+
 def _graph(r: _Reader, raw, n: int) -> tuple[dict, Graph]:
-    raw = r.table(raw, "graph", ("laplacian", "pinning", "edges", "leader", "builder", "seed", "extra_edges"))
+    raw = r.table(raw, "graph", graph_keys())
     forms = [k for k in ("laplacian", "edges", "builder") if k in raw]
     if len(forms) != 1:
         r.fail("graph", "give exactly one of laplacian (with pinning), edges (with leader) or builder")
@@ -198,8 +229,8 @@ def _graph(r: _Reader, raw, n: int) -> tuple[dict, Graph]:
         if forms[0] == "laplacian":
             if "pinning" not in raw:
                 r.fail("graph.pinning", "missing required key (the diagonal of B)")
-            for extra in ("edges", "leader", "builder", "seed", "extra_edges"):
-                if extra in raw:
+            for extra in graph_keys():
+                if extra not in ("laplacian", "pinning") and extra in raw:
                     r.fail(f"graph.{extra}", "not used with graph.laplacian")
             lap = raw["laplacian"]
             if not isinstance(lap, list) or len(lap) != n:
@@ -208,8 +239,8 @@ def _graph(r: _Reader, raw, n: int) -> tuple[dict, Graph]:
             pin = r.number_list(raw["pinning"], "graph.pinning", length=n, nonnegative=True)
             return {"laplacian": rows, "pinning": pin}, Graph.from_laplacian(rows, pin)
         if forms[0] == "edges":
-            for extra in ("pinning", "builder", "seed", "extra_edges"):
-                if extra in raw:
+            for extra in graph_keys():
+                if extra not in ("edges", "leader") and extra in raw:
                     r.fail(f"graph.{extra}", "not used with graph.edges")
             if not isinstance(raw["edges"], list):
                 r.fail(
@@ -342,7 +373,12 @@ def _solver(r: _Reader, raw) -> tuple[dict, SolverOptions]:
     return out, SolverOptions(**kwargs)
 
 
-LINK_KEYS = ("receiver", "sender", "delay", "loss")
+LINK_KEYS = {
+    "receiver": "the follower that receives (numbered from 0)",
+    "sender": 'the follower it receives from (numbered from 0), or "leader"',
+    "delay": "this link's delay (s, a whole number of samples), instead of implementation.delay",
+    "loss": "this link's probability of losing a message, instead of implementation.loss",
+}
 
 
 def _implementation(r: _Reader, raw, n: int) -> tuple[dict, Implementation]:
@@ -354,7 +390,7 @@ def _implementation(r: _Reader, raw, n: int) -> tuple[dict, Implementation]:
     links, links_out = [], []
     for k, item in enumerate(links_raw):
         where = f"implementation.link[{k}]"
-        item = r.table(item, where, LINK_KEYS, required=("receiver", "sender"))
+        item = r.table(item, where, tuple(LINK_KEYS), required=("receiver", "sender"))
         receiver = r.integer(item["receiver"], f"{where}.receiver", minimum=0)
         sender = item["sender"]
         if sender != "leader":
@@ -375,8 +411,16 @@ def _implementation(r: _Reader, raw, n: int) -> tuple[dict, Implementation]:
     return {**out, **({"link": links_out} if links_out else {})}, implementation
 
 
+SIMULATION_KEYS = {
+    "t0": "start time (s), default 0",
+    "t1": "end time (s), default 30 (the paper's horizon)",
+    "saveat": f"output step of the saved trajectories (s), default {DEFAULT_SAVEAT:g}; extrema and integrals "
+    "are taken over every accepted solver step whatever it is",
+}
+
+
 def _simulation(r: _Reader, raw) -> dict:
-    raw = r.table(raw, "simulation", ("t0", "t1", "saveat"))
+    raw = r.table(raw, "simulation", tuple(SIMULATION_KEYS))
     t0 = r.number(raw.get("t0", 0.0), "simulation.t0")
     t1 = r.number(raw.get("t1", 30.0), "simulation.t1")
     if t1 <= t0:
@@ -395,7 +439,18 @@ def check_output_times(r: Reader, path: str, horizon: float, saveat: float) -> N
                f"{MAX_OUTPUT_TIMES:,}")  # fmt: skip
 
 
-TOP_KEYS = ("name", "agents", "graph", "leader", "fault", "controller", "solver", "implementation", "simulation")
+TOP_KEYS = {
+    "name": "the scenario's name (default: the file's name)",
+    "agents": "the followers of eq. (1): initial states, input gains, dynamics (required)",
+    "graph": "who receives from whom: the graph of the followers and who hears the leader (required)",
+    "leader": "the leader's trajectory x_d(t) (required)",
+    "fault": "the actuator between u_i and uF_i: one [fault] table for every follower, or [[fault]] tables "
+    "with agents = [...] (default: none)",
+    "controller": "the scheme and its parameters (required)",
+    "solver": "the integrator's settings",
+    "implementation": "a digital, networked build of the controller (default: the ideal continuous loop)",
+    "simulation": "the horizon and the output step",
+}
 
 
 def loads_scenario(text: str, *, source: str = "<string>", allow_python: bool = False) -> Scenario:
@@ -405,7 +460,7 @@ def loads_scenario(text: str, *, source: str = "<string>", allow_python: bool = 
     if len(text) > MAX_TEXT:
         r.fail("file", f"larger than {MAX_TEXT} characters")
     raw = parse_toml(text, source, ScenarioError)
-    raw = r.table(raw, "", TOP_KEYS, required=("agents", "graph", "leader", "controller"))
+    raw = r.table(raw, "", tuple(TOP_KEYS), required=("agents", "graph", "leader", "controller"))
     name = raw.get("name", Path(source).stem if source != "<string>" else "scenario")
     if not isinstance(name, str) or not name:
         r.fail("name", f"expected a non-empty string, got {kind_of(name)}")

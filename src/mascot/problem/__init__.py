@@ -2,7 +2,7 @@
 
 from .agents import Agents, zero_disturbance, zero_drift
 from .expressions import Expression, ExpressionError, compile_expression
-from .faults import Actuator, Bias, DeadZone, LossOfEffectiveness, NoFault, Saturation
+from .faults import Actuator, Bias, Chain, DeadZone, LossOfEffectiveness, NoFault, Saturation, SmoothSaturation
 from .graph import Graph
 from .leader import Leader
 from .problem import Problem
@@ -11,6 +11,7 @@ __all__ = [
     "Actuator",
     "Agents",
     "Bias",
+    "Chain",
     "DeadZone",
     "Expression",
     "ExpressionError",
@@ -20,6 +21,7 @@ __all__ = [
     "NoFault",
     "Problem",
     "Saturation",
+    "SmoothSaturation",
     "compile_expression",
     "zero_disturbance",
     "zero_drift",
