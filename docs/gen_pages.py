@@ -63,7 +63,9 @@ def api_pages() -> dict[str, str]:
     pages = {}
     for page, (module, intro) in API_PAGES.items():
         modules = (module,) if isinstance(module, str) else module
-        lines = [f"# {' · '.join(f'`{m}`' for m in modules)}", "", intro, ""]
+        lines = [f"# {' · '.join(f'`{m}`' for m in modules)}", ""]
+        if len(modules) > 1:
+            lines += [intro, ""]  # a single module's page opens with the module's own docstring
         for mod in modules:
             if len(modules) > 1:
                 lines += [f"## `{mod}`", ""]

@@ -258,6 +258,9 @@ def control_energy(result_or_t, u=None) -> np.ndarray:
 def tracking_metrics(result: SimulationResult, *, t_settle: float = 10.0, band: float = 0.05) -> dict:
     """Every metric per agent and overall (the worst agent), as plain floats for JSON.
 
+    ``describe_metric(name)`` says what each metric is (extrema and integrals over every accepted
+    solver step; ``peak_abs_u_on_grid`` and ``rms_dx_last_third`` over the output grid).
+
     Parameters
     ----------
     result : SimulationResult
@@ -267,9 +270,10 @@ def tracking_metrics(result: SimulationResult, *, t_settle: float = 10.0, band: 
     band : float
         Band of the settling time.
 
-    Returns ``{"agents": [{metric: value} per agent], "overall": {metric: value}, "status": ...}``;
-    ``describe_metric(name)`` says what each metric is (extrema and integrals over every accepted
-    solver step; ``peak_abs_u_on_grid`` and ``rms_dx_last_third`` over the output grid).
+    Returns
+    -------
+    dict
+        ``{"agents": [{metric: value} per agent], "overall": {metric: value}, "status": ...}``.
     """
     if not isinstance(result, SimulationResult):
         raise TypeError(f"result: expected a SimulationResult, got {type(result).__name__}")

@@ -53,6 +53,8 @@ def plot_signal(
     agents : sequence of int, optional
         The followers to draw, numbered from 1 as in the legends and the xarray export (default all).
 
+    Notes
+    -----
     A signal whose peak exceeds 1000 times its median magnitude (for example u through the
     dead-zone transient) is drawn on a symmetric-log axis, and the label says so.
     """
