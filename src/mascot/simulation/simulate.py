@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import time
 from dataclasses import asdict, dataclass, replace
 
@@ -190,7 +191,9 @@ def simulate(
         run = start_run(problem, controller, kernels, grid, t0, t1, p)
     except numba.core.errors.NumbaError as exc:
         # numba's report is long; its first line that is not pipeline context says what is wrong.
-        lines = [line for line in str(exc).splitlines() if line.strip()]
+        # numba colours its messages when colorama is installed (mkdocs-material brings it).
+        text = re.sub(r"\x1b\[[0-9;]*m", "", str(exc))
+        lines = [line for line in text.splitlines() if line.strip()]
         reason = next((line for line in lines if not line.startswith(("Failed in", "During", "File", " "))), lines[0])
         raise TypeError(
             f"agents: the plant functions or the controller kernel could not be compiled by numba: {reason}"
