@@ -44,7 +44,7 @@ def leader_eval(t, packed):
     return pos, vel, acc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fast_tanh(x):
     """tanh from one exp: about twice as fast as libm's tanh, error within a few 1e-16 absolute."""
     e = math.exp(-2.0 * abs(x))
@@ -55,10 +55,21 @@ def fast_tanh(x):
 @njit(cache=True)
 def actuator_eval(u, breaks, slopes, offsets):
     """uF of a piecewise-linear actuator (pieces separated by increasing ``breaks``)."""
+    return actuator_eval_row(u, breaks.reshape(1, -1), slopes.reshape(1, -1), offsets.reshape(1, -1), 0)
+
+
+@njit(cache=True, inline="always")
+def actuator_eval_row(u, breaks, slopes, offsets, i):
+    """``actuator_eval`` of follower i's pieces, row i of the plant's (n, pieces) arrays.
+
+    Indexing the rows instead of slicing them keeps the right-hand side free of array views,
+    whose reference counts cost more than this arithmetic; inlined (numba IR) into its callers,
+    as ``solve_alpha_dot_row``, so that the agent loop around it keeps its values in registers.
+    """
     p = 0
-    while p < breaks.size and u >= breaks[p]:
+    while p < breaks.shape[1] and u >= breaks[i, p]:
         p += 1
-    return slopes[p] * u + offsets[p]
+    return slopes[i, p] * u + offsets[i, p]
 
 
 @njit(cache=True)
@@ -132,28 +143,34 @@ def solve_alpha_dot(c0, k, beta, r, breaks, slopes, offsets):
     ``denominator`` 1 + k s beta of the piece holding the returned root (y grows like its
     inverse: near zero the equation is singular; exactly 1 on a flat piece).
     """
-    n_pieces = slopes.size
+    return solve_alpha_dot_row(c0, k, beta, r, breaks.reshape(1, -1), slopes.reshape(1, -1), offsets.reshape(1, -1), 0)
+
+
+@njit(cache=True, inline="always")
+def solve_alpha_dot_row(c0, k, beta, r, breaks, slopes, offsets, i):
+    """``solve_alpha_dot`` with follower i's pieces, row i of the plant's (n, pieces) arrays."""
+    n_pieces = slopes.shape[1]
     best = 0.0
     best_denom = 1.0
     found = False
     ambiguous = False
     for p in range(n_pieces):
-        s = slopes[p]
+        s = slopes[i, p]
         denom = 1.0 + k * s * beta
         if denom <= 0.0:
             ambiguous = True
         if abs(denom) < 1e-300:
             continue
-        y = (c0 + k * (s * beta * r + offsets[p])) / denom
+        y = (c0 + k * (s * beta * r + offsets[i, p])) / denom
         u = beta * (r - y)
         tol = 1e-12 * (1.0 + abs(u))
-        lo = breaks[p - 1] if p > 0 else -np.inf
-        hi = breaks[p] if p < n_pieces - 1 else np.inf
+        lo = breaks[i, p - 1] if p > 0 else -np.inf
+        hi = breaks[i, p] if p < n_pieces - 1 else np.inf
         if lo - tol <= u <= hi + tol:
             if not found or abs(y - c0) < abs(best - c0):
                 best = y
                 best_denom = denom
             found = True
     if not found:
-        return c0 + k * actuator_eval(beta * (r - c0), breaks, slopes, offsets), ambiguous, True, 0.0
+        return c0 + k * actuator_eval_row(beta * (r - c0), breaks, slopes, offsets, i), ambiguous, True, 0.0
     return best, ambiguous, False, best_denom

@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit, prange
 from numpy.typing import ArrayLike
 
-from .._compiled import fast_tanh, solve_alpha_dot
+from .._compiled import fast_tanh, solve_alpha_dot_row
 from .._validation import as_float_array, choice, finite_scalar, per_agent, positive
 from ..interface import Signal, StateLayout, signal_rows
 from ..params import param
@@ -26,6 +26,8 @@ MODE_EXACT = 0
 MODE_FILTERED = 1
 GAIN_ROWS = ("rho1", "rho2", "gamma1", "gamma2", "eta1", "eta2", "eps1", "eps2")
 WORK_ROWS = 4
+# Rows of the kernel's scratch: log-memberships, phi, d log mu / dt (without v_i'), d log mu / d v_i.
+LOGIT, PHI, DLOG, VLOG = range(WORK_ROWS)
 
 
 PAPER_CENTRES = (2.5, 1.5, 0.5, -0.5, -1.5, -2.5)
@@ -277,6 +279,9 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
     weights = plant.weights
     pin = plant.pinning
     a2 = plant.a2
+    act_breaks = plant.act_breaks
+    act_slopes = plant.act_slopes
+    act_offsets = plant.act_offsets
     x = env.x
     v = env.v
     xdot = env.xdot
@@ -298,10 +303,8 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
     # prange is range unless compiled with parallel=True (scheme1_kernel_parallel): each agent
     # writes only its own entries and its own scratch rows, and the counts are reductions.
     for i in prange(n):
-        logit = work[i, 0]
-        phi = work[i, 1]
-        dlog = work[i, 2]
-        vlog = work[i, 3]
+        # Scratch rows are indexed (work[i, PHI, l] is phi_l), not sliced: a view per row costs
+        # reference counting in every evaluation.
         rho1 = gains[0, i]
         rho2 = gains[1, i]
         gamma1 = gains[2, i]
@@ -341,42 +344,42 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
         arg = 0
         for l in range(m):
             c = centres[l]
-            logit[l] = -0.5 * inv_var[l] * (s_sq - 2.0 * c * s_sum + n_inputs * c * c)
-            if logit[l] > top:
-                top = logit[l]
+            work[i, LOGIT, l] = -0.5 * inv_var[l] * (s_sq - 2.0 * c * s_sum + n_inputs * c * c)
+            if work[i, LOGIT, l] > top:
+                top = work[i, LOGIT, l]
                 arg = l
         if geometric[i] > 0.0:
             # Equal widths, evenly spaced centres: logit is quadratic in l, so the ratio
             # phi[l+1]/phi[l] changes by the factor geometric[i] from rule to rule. Walking out
             # from the top rule needs two exp calls instead of m, and every factor is <= 1.
-            phi[arg] = 1.0
+            work[i, PHI, arg] = 1.0
             total = 1.0
             if arg + 1 < m:
-                step = math.exp(logit[arg + 1] - top)
+                step = math.exp(work[i, LOGIT, arg + 1] - top)
                 for l in range(arg + 1, m):
-                    phi[l] = phi[l - 1] * step
+                    work[i, PHI, l] = work[i, PHI, l - 1] * step
                     step *= geometric[i]
-                    total += phi[l]
+                    total += work[i, PHI, l]
             if arg > 0:
-                step = math.exp(logit[arg - 1] - top)
+                step = math.exp(work[i, LOGIT, arg - 1] - top)
                 for l in range(arg - 1, -1, -1):
-                    phi[l] = phi[l + 1] * step
+                    work[i, PHI, l] = work[i, PHI, l + 1] * step
                     step *= geometric[i]
-                    total += phi[l]
+                    total += work[i, PHI, l]
         else:
             total = 0.0
             for l in range(m):
-                phi[l] = math.exp(logit[l] - top)
-                total += phi[l]
+                work[i, PHI, l] = math.exp(work[i, LOGIT, l] - top)
+                total += work[i, PHI, l]
         mean_d = 0.0
         mean_v = 0.0
         for l in range(m):
-            phi[l] /= total
+            work[i, PHI, l] /= total
             c = centres[l]
-            dlog[l] = -0.5 * inv_var[l] * (sd_sq - 2.0 * c * sd_sum)
-            vlog[l] = -inv_var[l] * (vi - c)
-            mean_d += phi[l] * dlog[l]
-            mean_v += phi[l] * vlog[l]
+            work[i, DLOG, l] = -0.5 * inv_var[l] * (sd_sq - 2.0 * c * sd_sum)
+            work[i, VLOG, l] = -inv_var[l] * (vi - c)
+            mean_d += work[i, PHI, l] * work[i, DLOG, l]
+            mean_v += work[i, PHI, l] * work[i, VLOG, l]
 
         # First layer: s1, alpha and the adaptive laws (23), (25), (26), (28).
         base1 = i * m1
@@ -384,7 +387,7 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
         last1 = eps1 * th1 - xd1
         s1 = w1[base1 + m] * last1 + rho1 * z1
         for l in range(m):
-            s1 += w1[base1 + l] * phi[l]
+            s1 += w1[base1 + l] * work[i, PHI, l]
         n1, dn1 = nussbaum(nuss_code, nuss_c, k1[i])
         alpha = n1 * s1
         k1dot = z1 * s1
@@ -392,9 +395,9 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
         ow1 = blocks[2] + base1
         w1dot_phi = 0.0
         for l in range(m):
-            wd = gamma1 * (phi[l] * z1 - eta1 * w1[base1 + l])
+            wd = gamma1 * (work[i, PHI, l] * z1 - eta1 * w1[base1 + l])
             dyc[ow1 + l] = wd
-            w1dot_phi += wd * phi[l]
+            w1dot_phi += wd * work[i, PHI, l]
         wd = gamma1 * (last1 * z1 - eta1 * w1[base1 + m])
         dyc[ow1 + m] = wd
         w1dot_phi += wd * last1
@@ -405,7 +408,7 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
         last2 = eps2 * th2
         r = w2[base1 + m] * last2 + (0.5 + rho2) * z2
         for l in range(m):
-            r += w2[base1 + l] * phi[l]
+            r += w2[base1 + l] * work[i, PHI, l]
         n2, _ = nussbaum(nuss_code, nuss_c, k2[i])
 
         if mode == MODE_EXACT:
@@ -414,12 +417,12 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
             ds1 += w1[base1 + m] * (eps1 * eps1 / theta * (1.0 - th1 * th1) * z1dot - xd2)
             dphi_v = 0.0
             for l in range(m):
-                ds1 += w1[base1 + l] * phi[l] * (dlog[l] - mean_d)
-                dphi_v += w1[base1 + l] * phi[l] * (vlog[l] - mean_v)
+                ds1 += w1[base1 + l] * work[i, PHI, l] * (work[i, DLOG, l] - mean_d)
+                dphi_v += w1[base1 + l] * work[i, PHI, l] * (work[i, VLOG, l] - mean_v)
             p_i = dn1 * k1dot * s1 + n1 * ds1
             q_i = n1 * dphi_v
-            alpha_dot, ambiguous, failed, denominator = solve_alpha_dot(
-                p_i + q_i * gd[i], q_i * a2[i], n2, r, plant.act_breaks[i], plant.act_slopes[i], plant.act_offsets[i]
+            alpha_dot, ambiguous, failed, denominator = solve_alpha_dot_row(
+                p_i + q_i * gd[i], q_i * a2[i], n2, r, act_breaks, act_slopes, act_offsets, i
             )
             if ambiguous:
                 ambiguous_count += 1.0
@@ -437,7 +440,7 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
         w1n = 0.0
         w2n = 0.0
         for l in range(m):
-            dyc[ow2 + l] = gamma2 * (phi[l] * z2 - eta2 * w2[base1 + l])
+            dyc[ow2 + l] = gamma2 * (work[i, PHI, l] * z2 - eta2 * w2[base1 + l])
             w1n += w1[base1 + l] ** 2
             w2n += w2[base1 + l] ** 2
         dyc[ow2 + m] = gamma2 * (last2 * z2 - eta2 * w2[base1 + m])

@@ -62,7 +62,7 @@ _HEADER = """\
 import math
 import numpy as np
 from numba import njit, prange
-from mascot._compiled import actuator_eval, leader_eval
+from mascot._compiled import actuator_eval, actuator_eval_row, leader_eval
 from mascot.interface import Env, Plant
 from mascot.simulation._monitor import classify_failure, record_step
 from mascot.simulation._solver import {constants}
@@ -76,7 +76,11 @@ _TEMPLATE = """
 @njit(cache=CACHE)
 def rhs(t, y, p, dy, sig, counters):
     plant, q, work = p
-    plant_actuator(t, plant.act_breaks, plant.act_slopes, plant.act_offsets)
+    # Arrays read once into locals: an attribute read inside a loop is a reference count per pass.
+    act_breaks = plant.act_breaks
+    act_slopes = plant.act_slopes
+    act_offsets = plant.act_offsets
+    plant_actuator(t, act_breaks, act_slopes, act_offsets)
     n = plant.n
     a1 = plant.a1
     a2 = plant.a2
@@ -101,9 +105,10 @@ def rhs(t, y, p, dy, sig, counters):
         lead[0, i] = xd
         lead[1, i] = xd1
         lead[2, i] = xd2
-    for e in range(plant.indices.size):
-        x_nb[e] = x[plant.indices[e]]
-        v_nb[e] = v[plant.indices[e]]
+    indices = plant.indices
+    for e in range(indices.size):
+        x_nb[e] = x[indices[e]]
+        v_nb[e] = v[indices[e]]
     for i in range(n):
         xdot[i] = a1[i] * v[i] + fx[i] + d1x[i]
         gd[i] = gx[i] + d2x[i]
@@ -137,7 +142,10 @@ def derive(times, states, p, signals, derivatives, counters):
 @njit(cache=CACHE)
 def rhs_held(t, y, p, dy, sig, counters):
     plant, q, work, S = p
-    plant_actuator(t, plant.act_breaks, plant.act_slopes, plant.act_offsets)
+    act_breaks = plant.act_breaks
+    act_slopes = plant.act_slopes
+    act_offsets = plant.act_offsets
+    plant_actuator(t, act_breaks, act_slopes, act_offsets)
     n = plant.n
     a1 = plant.a1
     a2 = plant.a2
@@ -204,26 +212,26 @@ def _identity(func) -> object:
     return getattr(func, "__mascot_source__", None) or func
 
 
-_PIECEWISE = "actuator_eval(u[i], plant.act_breaks[i], plant.act_slopes[i], plant.act_offsets[i])"
+_PIECEWISE = "actuator_eval_row(u[i], act_breaks, act_slopes, act_offsets, i)"
 
 
 def _template(nonlinear: tuple) -> str:
     """The closed loop; with nonlinear actuators, uF of a follower with ``act_code >= 0`` is theirs."""
     if not nonlinear:
         return _TEMPLATE.replace("UF_LINE", _PIECEWISE)
-    line = (
-        f"{_PIECEWISE} if plant.act_code[i] < 0 else nonlinear_actuator(plant.act_code[i], u[i], plant.act_params[i])"
-    )
+    line = f"{_PIECEWISE} if act_code[i] < 0 else nonlinear_actuator(act_code[i], u[i], act_params[i])"
     lines = ["@njit(cache=CACHE)", "def nonlinear_actuator(code, u, p):"]
     for k in range(len(nonlinear) - 1):
         lines += [f"    if code == {k}:", f"        return actuator_{k}(u, p)"]
     lines.append(f"    return actuator_{len(nonlinear) - 1}(u, p)")
-    return "\n".join(lines) + "\n" + _TEMPLATE.replace("UF_LINE", line)
+    hoisted = "    act_code = plant.act_code\n    act_params = plant.act_params\n    plant_actuator(t, act_breaks"
+    template = _TEMPLATE.replace("    plant_actuator(t, act_breaks", hoisted)
+    return "\n".join(lines) + "\n" + template.replace("UF_LINE", line)
 
 
 def _nussbaum_source(classes: tuple) -> str:
     """``nussbaum(code, c, k)``: the compiled functions of ``classes``, selected by their registry code."""
-    lines = ["@njit(cache=CACHE)", "def nussbaum(code, c, k):"]
+    lines = ['@njit(cache=CACHE, inline="always")', "def nussbaum(code, c, k):"]
     if not classes:
         lines.append("    return 0.0, 0.0")
     for cls in classes[:-1]:
@@ -389,6 +397,7 @@ def _in_memory(
         "prange": numba.prange,
         "CACHE": False,
         "actuator_eval": _compiled.actuator_eval,
+        "actuator_eval_row": _compiled.actuator_eval_row,
         "leader_eval": _compiled.leader_eval,
         "record_step": _monitor.record_step,
         "classify_failure": _monitor.classify_failure,
