@@ -3,6 +3,9 @@
 import math
 
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 import mascot
 from mascot.simulation import _plant
@@ -47,5 +50,60 @@ def test_disk_cache_and_in_memory_paths_give_the_same_trajectory(tmp_path, monke
     b = mascot.simulate(_problem(damped_closure), mascot.paper_controller(), t1=3.0)
     assert a.stats["cached_on_disk"] and not b.stats["cached_on_disk"]
     generated = list(tmp_path.glob("mascot_plant_*.py"))
-    assert len(generated) == 1 and "def plant_f(x, v)" in generated[0].read_text()
-    np.testing.assert_allclose(a.states, b.states, rtol=1e-12, atol=1e-12)
+    text = generated[0].read_text()
+    assert len(generated) == 1 and "def plant_f(x, v)" in text
+    # On disk, the element-wise f is evaluated follower by follower; the same numbers either way.
+    assert "fx[i] = plant_f_at(x[i], v[i], i)" in text
+    assert np.array_equal(a.states, b.states)
+
+
+def _at(source_func, name="plant_f"):
+    text = _plant._portable_source(source_func, name)
+    return None if text is None else _plant.elementwise_source(text, f"{name}_at")
+
+
+def elementwise(x, v):
+    """A docstring is allowed."""
+    return 0.3 * np.sin(x) * np.cos(v) - abs(x) ** 2 + np.maximum(x, 0.1) / 2
+
+
+def reduces(x, v):
+    return x - np.mean(x)
+
+
+def indexes(x, v):
+    return x[0] + v
+
+
+def two_statements(x, v):
+    y = 2 * x
+    return y
+
+
+def keywords(x, v):
+    return np.clip(x, a_min=0.0, a_max=1.0)
+
+
+def test_only_element_wise_plant_functions_are_evaluated_per_follower():
+    found = _at(elementwise)
+    assert found is not None and not found[1] and "def plant_f_at(x, v, _agent)" in found[0]
+    for func in (reduces, indexes, two_statements, keywords):
+        assert _at(func) is None, func.__name__
+    drag = mascot.problem.compile_expression("-v/21 - k*v**3/21", ("x", "v"), {"k": [0.3, 0.25, 0.35]}, n=3)
+    text, per_agent = _at(drag)
+    assert per_agent and "(0.3, 0.25, 0.35)[_agent]" in text
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    x=arrays(np.float64, 3, elements=st.floats(-5, 5)),
+    v=arrays(np.float64, 3, elements=st.floats(-5, 5)),
+)
+def test_the_per_follower_function_equals_the_array_function(x, v):
+    drag = mascot.problem.compile_expression("-v/21 - k*v**3/21 + exp(-x)", ("x", "v"), {"k": [0.3, 0.25, 0.35]}, n=3)
+    namespace = {"njit": lambda **kw: lambda f: f, "CACHE": False}
+    exec(_at(drag)[0], namespace)
+    per_follower = np.array([namespace["plant_f_at"](x[i], v[i], i) for i in range(3)])
+    expected = drag.py_func(x, v) if hasattr(drag, "py_func") else drag(x, v)
+    # In NumPy a scalar and an array exp may differ in the last bit (SIMD loops); compiled, they agree.
+    np.testing.assert_allclose(per_follower, expected, rtol=1e-15, atol=1e-300)

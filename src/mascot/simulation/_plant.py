@@ -23,7 +23,7 @@ import sys
 import textwrap
 import threading
 import types
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import NamedTuple
 
@@ -363,6 +363,111 @@ def _portable_source(func: Callable, new_name: str) -> str | None:
     return "\n".join(sorted(set(imports)) + [ast.unparse(node)])
 
 
+# NumPy/math functions that act element by element: a plant function built only from these,
+# arithmetic and numbers is evaluated follower by follower, with no array allocated per evaluation.
+_ELEMENTWISE = frozenset(
+    "exp log log10 log1p expm1 sqrt sin cos tan arcsin arccos arctan arctan2 sinh cosh tanh abs absolute fabs "
+    "sign minimum maximum hypot power floor ceil".split()
+)
+_AGENT = "_agent"  # the follower index of an element-by-element plant function
+
+
+class _PerAgent(ast.NodeTransformer):
+    """``np.array([numbers])`` (one value per follower) to ``(numbers)[_agent]``."""
+
+    def __init__(self, modules: set[str]):
+        self.modules = modules
+
+    def visit_Call(self, node: ast.Call) -> ast.AST:
+        f = node.func
+        if (
+            isinstance(f, ast.Attribute)
+            and isinstance(f.value, ast.Name)
+            and f.value.id in self.modules
+            and f.attr == "array"
+            and len(node.args) == 1
+            and not node.keywords
+            and isinstance(node.args[0], ast.List)
+            and all(_is_number(e) for e in node.args[0].elts)
+        ):
+            values = ast.Tuple([ast.Constant(float(ast.literal_eval(e))) for e in node.args[0].elts], ast.Load())
+            return ast.Subscript(values, ast.Name(_AGENT, ast.Load()), ast.Load())
+        self.generic_visit(node)
+        return node
+
+
+def _is_number(node: ast.AST) -> bool:
+    try:
+        value = ast.literal_eval(node)
+    except ValueError:
+        return False
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _elementwise(node: ast.AST, args: set[str], modules: set[str]) -> bool:
+    """Whether the expression is numbers, the arguments, arithmetic and element-wise functions."""
+    if isinstance(node, ast.BinOp):
+        return _elementwise(node.left, args, modules) and _elementwise(node.right, args, modules)
+    if isinstance(node, ast.UnaryOp):
+        return isinstance(node.op, ast.USub | ast.UAdd) and _elementwise(node.operand, args, modules)
+    if isinstance(node, ast.Name):
+        return node.id in args
+    if isinstance(node, ast.Subscript):  # written by _PerAgent
+        return isinstance(node.slice, ast.Name) and node.slice.id == _AGENT and isinstance(node.value, ast.Tuple)
+    if isinstance(node, ast.Call):
+        f = node.func
+        ok = (isinstance(f, ast.Attribute) and isinstance(f.value, ast.Name) and f.value.id in modules
+              and f.attr in _ELEMENTWISE) or (isinstance(f, ast.Name) and f.id == "abs")  # fmt: skip
+        return ok and not node.keywords and all(_elementwise(a, args, modules) for a in node.args)
+    return _is_number(node)
+
+
+def elementwise_source(source: str, name: str) -> tuple[str, bool] | None:
+    """``name(<args>, _agent)``: the plant function of ``source`` (a portable source) for one
+    follower, when its body is one element-wise expression; with whether it has per-follower
+    constants. None otherwise (the array function is called as it is)."""
+    tree = ast.parse(source)
+    modules = {a.asname or a.name for item in tree.body if isinstance(item, ast.Import) for a in item.names
+               if a.name in ("numpy", "math")}  # fmt: skip
+    funcs = [item for item in tree.body if isinstance(item, ast.FunctionDef)]
+    if len(funcs) != 1:
+        return None
+    func = funcs[0]
+    body = [st for st in func.body if not (isinstance(st, ast.Expr) and isinstance(st.value, ast.Constant))]
+    args = {a.arg for a in func.args.args}
+    if len(body) != 1 or not isinstance(body[0], ast.Return) or body[0].value is None or _AGENT in args:
+        return None
+    expr = _PerAgent(modules).visit(body[0].value)
+    if not _elementwise(expr, args, modules):
+        return None
+    per_agent = any(isinstance(n, ast.Subscript) for n in ast.walk(expr))
+    func.name = name
+    func.args.args.append(ast.arg(_AGENT))
+    func.body = [ast.Return(expr)]
+    func.decorator_list = [ast.parse('njit(cache=CACHE, inline="always")', mode="eval").body]
+    imports = [ast.unparse(item) for item in tree.body if isinstance(item, ast.Import | ast.ImportFrom)]
+    return "\n".join([*imports, ast.unparse(ast.fix_missing_locations(func))]), per_agent
+
+
+def _evaluate_elementwise(template: str, sources: Sequence[str | None]) -> tuple[str, list[str]]:
+    """The closed loop with each element-wise plant function called per follower (no allocation);
+    f and g always, delta1 and delta2 when they hold per-follower constants (else one call serves all)."""
+    extra = []
+    calls = {"f": ("fx", "x[i], v[i]"), "g": ("gx", "x[i], v[i]"), "delta1": ("d1x", "t"), "delta2": ("d2x", "t")}
+    for name, source in zip(PLANT_NAMES, sources, strict=True):
+        if name not in calls or source is None:
+            continue
+        found = elementwise_source(source, f"plant_{name}_at")
+        if found is None or (name.startswith("delta") and not found[1]):
+            continue
+        extra.append(found[0])
+        out, arguments = calls[name]
+        call = f"plant_{name}(x, v)" if name in ("f", "g") else f"plant_{name}(t)"
+        loop = f"for i in range(n):\n        {out}[i] = plant_{name}_at({arguments}, i)"
+        template = template.replace(f"{out}[:] = {call}", loop)
+    return template, extra
+
+
 def _kernel_location(kernel: Callable) -> tuple[str, str] | None:
     """(module, name) from which a generated module can import a compiled function, if any."""
     module_name = getattr(kernel, "__module__", None)
@@ -426,7 +531,8 @@ def _in_memory(
 def _on_disk(
     sources: list[str], location: tuple[str, str], n_q: int, nussbaums: tuple, places: list, nonlinear: tuple
 ) -> PlantKernels:
-    body = "\n\n\n".join(sources) + "\n\n" + _nussbaum_source(nussbaums) + _template(nonlinear) + "\n\n"
+    template, elementwise = _evaluate_elementwise(_template(nonlinear), sources)
+    body = "\n\n\n".join([*sources, *elementwise]) + "\n\n" + _nussbaum_source(nussbaums) + template + "\n\n"
     body += _solver_source()
     body += _batch_source(n_q)
     imports = "\n".join(

@@ -165,6 +165,7 @@ def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_s
     y_new = np.empty(n)
     f_new = np.empty(n)
     stage = np.empty(n)
+    sums = np.empty(n)
     empty_sig = np.empty((0, 0))
     t = st[ST_T]
     h = st[ST_H]
@@ -197,18 +198,26 @@ def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_s
             hh = t_new - t
             for i in range(n):
                 k[0, i] = fy[i]
+            # Stage sums with the state index innermost (contiguous, vectorised), each entry summed
+            # over the stages in the same order as a stage-innermost loop would: the same numbers.
             for s in range(1, n_stages):
                 for i in range(n):
-                    acc = 0.0
-                    for j in range(s):
-                        acc += a[s, j] * k[j, i]
-                    stage[i] = y[i] + hh * acc
+                    sums[i] = 0.0
+                for j in range(s):
+                    coef = a[s, j]
+                    for i in range(n):
+                        sums[i] += coef * k[j, i]
+                for i in range(n):
+                    stage[i] = y[i] + hh * sums[i]
                 rhs(t + c[s] * hh, stage, p, k[s], empty_sig, counters)
             for i in range(n):
-                acc = 0.0
-                for j in range(n_stages):
-                    acc += b[j] * k[j, i]
-                y_new[i] = y[i] + hh * acc
+                sums[i] = 0.0
+            for j in range(n_stages):
+                coef = b[j]
+                for i in range(n):
+                    sums[i] += coef * k[j, i]
+            for i in range(n):
+                y_new[i] = y[i] + hh * sums[i]
             rhs(t_new, y_new, p, f_new, sig, counters)
             for i in range(n):
                 k[n_stages, i] = f_new[i]
@@ -229,13 +238,16 @@ def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_s
                 else:
                     err = hh * err5 / math.sqrt((err5 + 0.01 * err3) * n)
             else:
+                for i in range(n):
+                    sums[i] = 0.0
+                for j in range(n_stages + 1):
+                    coef = e[j]
+                    for i in range(n):
+                        sums[i] += coef * k[j, i]
                 err = 0.0
                 for i in range(n):
                     scale = atol + max(abs(y[i]), abs(y_new[i])) * rtol
-                    acc = 0.0
-                    for j in range(n_stages + 1):
-                        acc += e[j] * k[j, i]
-                    err += (hh * acc / scale) ** 2
+                    err += (hh * sums[i] / scale) ** 2
                 err = math.sqrt(err / n)
             if err < 1.0:
                 factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err**expo)
