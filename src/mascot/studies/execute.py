@@ -311,8 +311,13 @@ def resolve_workers(workers: int | None, error: type[Exception]) -> int:
 def write_atomically(path: Path, write) -> None:
     """``write(tmp)`` to a temporary name beside ``path``, then rename: the file appears only complete."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    write(tmp)
-    os.replace(tmp, path)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        # A signal's exception (Ctrl-C, SIGTERM) may land mid-write: leave no half-written file.
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def folder_fingerprint(out: Path) -> str | None:
