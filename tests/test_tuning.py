@@ -265,11 +265,28 @@ def test_a_sigkilled_tuning_resumes_with_no_trial_lost_or_repeated(tmp_path, lon
     assert not [p for p in family if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
     told = read_trials(out) if (out / "trials.parquet").exists() else pd.DataFrame({"trial": []})
     assert len(told) < 40, "the kill should land before the end"
+    cut = _asked_without_all_parameters(out)
     resumed = subprocess.run(command, capture_output=True, text=True, timeout=600)
     assert resumed.returncode == 0, resumed.stderr
     frame = read_trials(out)
     assert frame["trial"].tolist() == list(range(40))  # none lost, none repeated
-    pd.testing.assert_frame_equal(_stable(frame), _stable(reference))
+    if not cut:
+        pd.testing.assert_frame_equal(_stable(frame), _stable(reference))
+    else:  # killed inside Optuna's ask: the cut trial's parameters are drawn again on resume
+        before = min(cut)
+        pd.testing.assert_frame_equal(
+            _stable(frame[frame["trial"] < before]), _stable(reference[reference["trial"] < before])
+        )
+        assert frame[["controller.rho1", "controller.rho2"]].notna().all().all()
+
+
+def _asked_without_all_parameters(out: Path) -> list[int]:
+    """Trials of the journal in ``out`` created but not given every parameter (a kill inside an ask)."""
+    import optuna
+
+    storage = optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(str(out / JOURNAL)))
+    study = optuna.load_study(study_name="small", storage=storage)
+    return [t.number for t in study.get_trials(deepcopy=False) if len(t.params) < 2]
 
 
 def test_a_tuning_stopped_by_sigterm_exits_143_and_resumes_to_the_same_table(tmp_path, longer_reference):
@@ -352,3 +369,25 @@ def test_cmaes_runs_a_single_unconstrained_objective(tmp_path):
     outcome = tune(tuning, tmp_path / "c", workers=1, progress=False)
     frame = read_trials(tmp_path / "c")
     assert outcome.complete and len(frame) == 4 and frame["controller.rho1"].nunique() == 4
+
+
+def test_a_trial_asked_without_its_parameters_gets_them_on_resume(tmp_path, small_tuned):
+    """A kill between Optuna's creation of a trial and its parameters: resume suggests them."""
+    import optuna
+
+    _, reference_out, _ = small_tuned
+    out = tmp_path / "tune"
+    assert tune(loads_tuning(SMALL.replace("trials = 8", "trials = 2")), out, workers=1, progress=False).complete
+    storage = optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(str(out / "study.journal")))
+    study = optuna.load_study(study_name="small", storage=storage)
+    study._storage.create_new_trial(study._study_id)  # trial 2, RUNNING, no parameters
+    outcome = tune(loads_tuning(SMALL.replace("trials = 8", "trials = 4")), out, workers=1, progress=False)
+    assert outcome.complete
+    trials = read_trials(out)
+    assert list(trials["trial"]) == [0, 1, 2, 3]
+    names = ["controller.rho1", "controller.rho2"]
+    assert trials[names].notna().all().all()
+    assert trials["controller.rho1"].between(5.0, 80.0).all() and trials["controller.rho2"].between(2.0, 30.0).all()
+    # The trials told before the cut are those of an uninterrupted run; the cut one is drawn afresh.
+    expected = read_trials(reference_out).set_index("trial").loc[[0, 1], names].to_numpy()
+    np.testing.assert_array_equal(trials[names].to_numpy()[:2], expected)

@@ -301,6 +301,32 @@ def _record(tuning: Tuning, study, number: int, result: dict, out: Path) -> None
         study.tell(number, summary["values"])
 
 
+def _complete_parameters(tuning: Tuning, study, pending, distributions: dict, stop) -> bool:
+    """Suggest the parameters a trial lacks; True if any did.
+
+    A kill between Optuna's creation of a trial and the writing of its parameters leaves a trial
+    asked with some or none of them. They are suggested on resume by the trial's own seeded
+    sampler, so no trial is lost; but the draw (and those of the trials after it) need not be
+    the one an uninterrupted run makes, since the history the sampler sees then differs.
+    """
+    optuna = _optuna()
+    completed = False
+    for t in pending:
+        missing = [name for name in distributions if name not in t.params]
+        if not missing:
+            continue
+        study.sampler = _sampler(tuning, t.number)
+        trial = optuna.trial.Trial(
+            study, study._storage.get_trial_id_from_study_id_trial_number(study._study_id, t.number)
+        )
+        with stop.critical():
+            for name in missing:
+                d = distributions[name]
+                trial.suggest_float(name, d.low, d.high, log=d.log)
+        completed = True
+    return completed
+
+
 def trials_frame(tuning: Tuning, study):
     """Every told trial as a DataFrame (one row per trial, in number order)."""
     import pandas as pd
@@ -541,6 +567,9 @@ def tune(
                         raise TuningError(f"{out / JOURNAL}: expected to ask trial {number}, got {asked.number}")
                 trials = study.get_trials(deepcopy=False)
                 pending = [t for t in trials if first <= t.number < end and t.state == running]
+                if _complete_parameters(tuning, study, pending, distributions, stop):
+                    trials = study.get_trials(deepcopy=False)
+                    pending = [t for t in trials if first <= t.number < end and t.state == running]
                 best = _best_value(tuning, trials, first, baseline_summary)
                 tasks = [
                     _task(tuning, t.number, runs, tuning.variation(t.params), _prune_settings(tuning, best), common)
