@@ -86,12 +86,12 @@ def keywords(x, v):
 
 def test_only_element_wise_plant_functions_are_evaluated_per_follower():
     found = _at(elementwise)
-    assert found is not None and not found[1] and "def plant_f_at(x, v, _agent)" in found[0]
+    assert found is not None and found[1] == () and "def plant_f_at(x, v, _agent)" in found[0]
     for func in (reduces, indexes, two_statements, keywords):
         assert _at(func) is None, func.__name__
     drag = mascot.problem.compile_expression("-v/21 - k*v**3/21", ("x", "v"), {"k": [0.3, 0.25, 0.35]}, n=3)
-    text, per_agent = _at(drag)
-    assert per_agent and "(0.3, 0.25, 0.35)[_agent]" in text
+    text, lengths = _at(drag)
+    assert lengths == (3,) and "(0.3, 0.25, 0.35)[_agent]" in text
 
 
 @settings(max_examples=25, deadline=None)

@@ -377,6 +377,7 @@ class _PerAgent(ast.NodeTransformer):
 
     def __init__(self, modules: set[str]):
         self.modules = modules
+        self.lengths: set[int] = set()
 
     def visit_Call(self, node: ast.Call) -> ast.AST:
         f = node.func
@@ -390,7 +391,11 @@ class _PerAgent(ast.NodeTransformer):
             and isinstance(node.args[0], ast.List)
             and all(_is_number(e) for e in node.args[0].elts)
         ):
-            values = ast.Tuple([ast.Constant(float(ast.literal_eval(e))) for e in node.args[0].elts], ast.Load())
+            numbers = [float(ast.literal_eval(e)) for e in node.args[0].elts]
+            if len(numbers) == 1:  # broadcasts to every follower, as the array does
+                return ast.Constant(numbers[0])
+            self.lengths.add(len(numbers))
+            values = ast.Tuple([ast.Constant(v) for v in numbers], ast.Load())
             return ast.Subscript(values, ast.Name(_AGENT, ast.Load()), ast.Load())
         self.generic_visit(node)
         return node
@@ -422,10 +427,11 @@ def _elementwise(node: ast.AST, args: set[str], modules: set[str]) -> bool:
     return _is_number(node)
 
 
-def elementwise_source(source: str, name: str) -> tuple[str, bool] | None:
+def elementwise_source(source: str, name: str) -> tuple[str, tuple[int, ...]] | None:
     """``name(<args>, _agent)``: the plant function of ``source`` (a portable source) for one
-    follower, when its body is one element-wise expression; with whether it has per-follower
-    constants. None otherwise (the array function is called as it is)."""
+    follower, when its body is one element-wise expression; with the lengths of its per-follower
+    constants (each must be n, as the array function's broadcasting requires). None otherwise
+    (the array function is called as it is)."""
     tree = ast.parse(source)
     modules = {a.asname or a.name for item in tree.body if isinstance(item, ast.Import) for a in item.names
                if a.name in ("numpy", "math")}  # fmt: skip
@@ -437,16 +443,16 @@ def elementwise_source(source: str, name: str) -> tuple[str, bool] | None:
     args = {a.arg for a in func.args.args}
     if len(body) != 1 or not isinstance(body[0], ast.Return) or body[0].value is None or _AGENT in args:
         return None
-    expr = _PerAgent(modules).visit(body[0].value)
-    if not _elementwise(expr, args, modules):
+    per_agent = _PerAgent(modules)
+    expr = per_agent.visit(body[0].value)
+    if not _elementwise(expr, args, modules) or len(per_agent.lengths) > 1:
         return None
-    per_agent = any(isinstance(n, ast.Subscript) for n in ast.walk(expr))
     func.name = name
     func.args.args.append(ast.arg(_AGENT))
     func.body = [ast.Return(expr)]
     func.decorator_list = [ast.parse('njit(cache=CACHE, inline="always")', mode="eval").body]
     imports = [ast.unparse(item) for item in tree.body if isinstance(item, ast.Import | ast.ImportFrom)]
-    return "\n".join([*imports, ast.unparse(ast.fix_missing_locations(func))]), per_agent
+    return "\n".join([*imports, ast.unparse(ast.fix_missing_locations(func))]), tuple(sorted(per_agent.lengths))
 
 
 def _evaluate_elementwise(template: str, sources: Sequence[str | None]) -> tuple[str, list[str]]:
@@ -464,6 +470,9 @@ def _evaluate_elementwise(template: str, sources: Sequence[str | None]) -> tuple
         out, arguments = calls[name]
         call = f"plant_{name}(x, v)" if name in ("f", "g") else f"plant_{name}(t)"
         loop = f"for i in range(n):\n        {out}[i] = plant_{name}_at({arguments}, i)"
+        for length in found[1]:  # what the array function's broadcasting would refuse
+            loop = (f"if n != {length}:\n        raise ValueError('agents.{name}: its constants have {length} "
+                    f"values, not one per follower')\n    " + loop)  # fmt: skip
         template = template.replace(f"{out}[:] = {call}", loop)
     return template, extra
 
