@@ -102,6 +102,16 @@ def _field_rows(cls, path: str) -> list[tuple[str, str, str, str]]:
     return rows
 
 
+def _form_rows(registry, path: str, kind_key: str) -> list[tuple[str, str, str, str]]:
+    """Each registered constructor (``mascot.registry.form``) by key, then its keyword arguments."""
+    rows = []
+    for key, spec in registry.items():
+        rows.append((f'{path}.{kind_key} = "{key}"', "", "", spec.doc))
+        for name, (param, default) in spec.params.items():
+            rows.append((f"{path}.{name}", KIND_TEXT.get(param.kind, param.kind), _value(default), f"with {key}"))
+    return rows
+
+
 def scenario_reference() -> str:
     """Markdown: every key of a scenario file, section by section."""
     from .scenario import AGENT_KEYS, GRAPH_KEYS, LINK_KEYS, SIMULATION_KEYS, TOP_KEYS
@@ -147,19 +157,9 @@ def scenario_reference() -> str:
     ]
     out += _table([(f"graph.{k}", "", "", doc) for k, doc in GRAPH_KEYS.items()])
     out += ["Builders (`graph.builder`), each with its own keys:", ""]
-    rows = []
-    for key, spec in GRAPH_BUILDERS.items():
-        rows.append((f'graph.builder = "{key}"', "", "", spec.doc))
-        for name, (param, default) in spec.params.items():
-            rows.append((f"graph.{name}", KIND_TEXT.get(param.kind, param.kind), _value(default), f"with {key}"))
-    out += _table(rows)
+    out += _table(_form_rows(GRAPH_BUILDERS, "graph", "builder"))
     out += ["## `[leader]`", "", "The leader's trajectory: `type` (default `\"sinusoid\"`) and that type's keys.", ""]
-    rows = []
-    for key, spec in LEADERS.items():
-        rows.append((f'leader.type = "{key}"', "", "", spec.doc))
-        for name, (param, default) in spec.params.items():
-            rows.append((f"leader.{name}", KIND_TEXT.get(param.kind, param.kind), _value(default), f"with {key}"))
-    out += _table(rows)
+    out += _table(_form_rows(LEADERS, "leader", "type"))
     out += [
         "## `[fault]` and `[[fault]]`",
         "",

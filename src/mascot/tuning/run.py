@@ -282,8 +282,7 @@ def _record(tuning: Tuning, study, number: int, result: dict, out: Path) -> None
     if tuning.sampler == "cmaes" and result["pruned"] is None and not summary["feasible"]:
         # CMA-ES takes no constraints: a trial with a run that did not reach t1 is left out of its update.
         result = {**result, "pruned": "a run did not reach t1 (CMA-ES takes no constraints: told as pruned)"}
-    # A trial asked by an earlier process (resumed) has no Trial object here: rebuild it from its number.
-    trial = optuna.trial.Trial(study, study._storage.get_trial_id_from_study_id_trial_number(study._study_id, number))
+    trial = _trial(study, number)
     for key in ("violations", "feasible", "runs_evaluated", "tracked", "finished", "evaluated_worst_error",
                 "evaluated_worst_peak_abs_u"):  # fmt: skip
         value = summary[key]
@@ -301,6 +300,12 @@ def _record(tuning: Tuning, study, number: int, result: dict, out: Path) -> None
         study.tell(number, summary["values"])
 
 
+def _trial(study, number: int):
+    """The Trial numbered ``number``: one asked by an earlier process (resumed) has no Trial object
+    here, so it is rebuilt from its number (Optuna's storage has no public lookup by number)."""
+    return _optuna().trial.Trial(study, study._storage.get_trial_id_from_study_id_trial_number(study._study_id, number))
+
+
 def _complete_parameters(tuning: Tuning, study, pending, distributions: dict, stop) -> bool:
     """Suggest the parameters a trial lacks; True if any did.
 
@@ -309,16 +314,13 @@ def _complete_parameters(tuning: Tuning, study, pending, distributions: dict, st
     sampler, so no trial is lost; but the draw (and those of the trials after it) need not be
     the one an uninterrupted run makes, since the history the sampler sees then differs.
     """
-    optuna = _optuna()
     completed = False
     for t in pending:
         missing = [name for name in distributions if name not in t.params]
         if not missing:
             continue
         study.sampler = _sampler(tuning, t.number)
-        trial = optuna.trial.Trial(
-            study, study._storage.get_trial_id_from_study_id_trial_number(study._study_id, t.number)
-        )
+        trial = _trial(study, t.number)
         with stop.critical():
             for name in missing:
                 d = distributions[name]
