@@ -1,13 +1,16 @@
 """Compiled plants: portable plant functions go to a disk-cached module, others stay in memory."""
 
+import dataclasses
 import math
 
+import numba
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import mascot
+from mascot.control.scheme1 import scheme1_kernel
 from mascot.simulation import _plant
 
 SCALE = 2.0
@@ -87,6 +90,8 @@ def keywords(x, v):
 def test_only_element_wise_plant_functions_are_evaluated_per_follower():
     found = _at(elementwise)
     assert found is not None and found[1] == () and "def plant_f_at(x, v, _agent)" in found[0]
+    zero = _at(mascot.problem.agents.zero_drift, "plant_g")
+    assert zero is not None and "return 0.0" in zero[0]
     for func in (reduces, indexes, two_statements, keywords):
         assert _at(func) is None, func.__name__
     drag = mascot.problem.compile_expression("-v/21 - k*v**3/21", ("x", "v"), {"k": [0.3, 0.25, 0.35]}, n=3)
@@ -107,3 +112,44 @@ def test_the_per_follower_function_equals_the_array_function(x, v):
     expected = drag.py_func(x, v) if hasattr(drag, "py_func") else drag(x, v)
     # In NumPy a scalar and an array exp may differ in the last bit (SIMD loops); compiled, they agree.
     np.testing.assert_allclose(per_follower, expected, rtol=1e-15, atol=1e-300)
+
+
+# Inlined as the generated module inlines a kernel (a call passing env.nussbaum would not cache).
+scheme1_inline = numba.njit(inline="always")(scheme1_kernel.py_func)
+
+
+@numba.njit
+def allocating_kernel(t, yc, plant, env, q, dyc, u, sig, counters):
+    held = np.empty(1)  # an array allocated per call: only the reference-counted rhs can compile it
+    held[0] = t
+    scheme1_inline(held[0], yc, plant, env, q, dyc, u, sig, counters)
+
+
+class AllocatingScheme1(mascot.Scheme1):
+    kernel = allocating_kernel
+
+
+def _build(problem, controller):
+    before = set(_plant._LOADED)
+    result = mascot.simulate(problem, controller, t1=2.0)
+    (new,) = [_plant._LOADED[key] for key in set(_plant._LOADED) - before]
+    return result, new
+
+
+def test_rhs_is_lean_where_it_can_be_and_counted_where_it_allocates(tmp_path, monkeypatch):
+    monkeypatch.setenv("MASCOT_CACHE_DIR", str(tmp_path))
+
+    def damped(x, v):
+        return -0.5 * x
+
+    def damped_mean(x, v):
+        return -0.5 * x + 0.0 * np.mean(x)  # not element-wise: the array function returns a new array
+
+    lean, lean_kernels = _build(_problem(damped), mascot.paper_controller())
+    paper = mascot.paper_controller()
+    fields = {field.name: getattr(paper, field.name) for field in dataclasses.fields(paper)}
+    counted, counted_kernels = _build(_problem(damped), AllocatingScheme1(**fields))
+    array_f, array_kernels = _build(_problem(damped_mean), mascot.paper_controller())
+    assert lean_kernels.lean and not counted_kernels.lean and not array_kernels.lean
+    # The same arithmetic with and without reference counting: the same numbers.
+    assert np.array_equal(lean.states, counted.states) and np.array_equal(lean.states, array_f.states)

@@ -7,6 +7,7 @@ then the controller's ``signal_names``. Counters: ``nfev``, then the controller'
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from ..control.base import Controller
@@ -62,13 +63,18 @@ def kernels_for(problem: Problem, controller: Controller, *, kernel=None, n_q: i
     """
     from ._plant import plant_kernels
 
+    p = pack(problem, controller)
+    y = initial_state(problem, controller)
+    sig = np.zeros((len(signal_names(controller)), problem.n))
+    call = (0.0, y, p, np.empty_like(y), sig, np.zeros(1 + len(controller.counter_names)))
     return plant_kernels(
         problem.agents,
         type(controller).kernel if kernel is None else kernel,
         schedule_for(problem.actuators),
-        len(controller.pack(problem)) if n_q is None else n_q,
+        len(p[1]) if n_q is None else n_q,
         controller.nussbaum_functions() if nussbaums is None else nussbaums,
         nonlinear_classes(problem.actuators),
+        tuple(numba.typeof(value) for value in call),
     )
 
 

@@ -69,7 +69,9 @@ def size_of(y, n, i):
     return max(abs(y[i]), abs(y[n + i]))
 
 
-@njit(cache=True)
+# Without reference counting (it holds no array past the call): the 11 arrays of ``mon`` would
+# otherwise cost an atomic increment and decrement each at every accepted step.
+@njit(cache=True, _nrt=False)
 def record_step(t_new, y_new, slot, mon):
     """Fold the signals of a trial step that passed the error test (in ``mon``'s scratch) into
     the extrema and return RUNNING; or return SINGULAR, folding nothing, when an agent's

@@ -72,8 +72,12 @@ from {kernel_module} import {kernel_name} as _kernel
 """
 
 # The closed loop: plant terms, the controller kernel, the actuator, and every signal row.
+# ``LEAN``: compiled without numba's reference counting (``_nrt=False``). rhs holds no array past
+# its call, so counting the references of the 30-odd arrays it receives (an atomic increment and
+# decrement each, per call) buys nothing; it was a third of the time of an evaluation. Code that
+# allocates an array cannot compile so, and gets the counted build (``plant_kernels``).
 _TEMPLATE = """
-@njit(cache=CACHE)
+@njit(cache=CACHE, _nrt=not LEAN)
 def rhs(t, y, p, dy, sig, counters):
     plant, q, work = p
     # Arrays read once into locals: an attribute read inside a loop is a reference count per pass.
@@ -139,7 +143,7 @@ def derive(times, states, p, signals, derivatives, counters):
 # A digital controller's loop between samples: u held (p[3] is its ``Sampler``). With the plant's
 # states alone (Euler discretisation) the controller's signals are those of the last sample;
 # with every state, the kernel runs on the held measurements (its sampled blocks frozen).
-@njit(cache=CACHE)
+@njit(cache=CACHE, _nrt=not LEAN)
 def rhs_held(t, y, p, dy, sig, counters):
     plant, q, work, S = p
     act_breaks = plant.act_breaks
@@ -275,6 +279,7 @@ class PlantKernels(NamedTuple):
     run_batch: Callable
     run_sampled: Callable
     derive_held: Callable
+    lean: bool  # rhs compiled without reference counting (see _TEMPLATE)
 
 
 _LOCK = threading.Lock()
@@ -373,14 +378,27 @@ _AGENT = "_agent"  # the follower index of an element-by-element plant function
 
 
 class _PerAgent(ast.NodeTransformer):
-    """``np.array([numbers])`` (one value per follower) to ``(numbers)[_agent]``."""
+    """``np.array([numbers])`` (one value per follower) to ``(numbers)[_agent]``, and
+    ``np.zeros_like(a)``, ``np.ones_like(a)`` of an argument to 0.0, 1.0."""
 
-    def __init__(self, modules: set[str]):
+    def __init__(self, modules: set[str], args: set[str]):
         self.modules = modules
+        self.args = args
         self.lengths: set[int] = set()
 
     def visit_Call(self, node: ast.Call) -> ast.AST:
         f = node.func
+        if (
+            isinstance(f, ast.Attribute)
+            and isinstance(f.value, ast.Name)
+            and f.value.id in self.modules
+            and f.attr in ("zeros_like", "ones_like")
+            and len(node.args) == 1
+            and not node.keywords
+            and isinstance(node.args[0], ast.Name)
+            and node.args[0].id in self.args
+        ):
+            return ast.Constant(0.0 if f.attr == "zeros_like" else 1.0)
         if (
             isinstance(f, ast.Attribute)
             and isinstance(f.value, ast.Name)
@@ -443,7 +461,7 @@ def elementwise_source(source: str, name: str) -> tuple[str, tuple[int, ...]] | 
     args = {a.arg for a in func.args.args}
     if len(body) != 1 or not isinstance(body[0], ast.Return) or body[0].value is None or _AGENT in args:
         return None
-    per_agent = _PerAgent(modules)
+    per_agent = _PerAgent(modules, args)
     expr = per_agent.visit(body[0].value)
     if not _elementwise(expr, args, modules) or len(per_agent.lengths) > 1:
         return None
@@ -504,12 +522,14 @@ def _inlined(kernel: Callable) -> Callable:
 def _in_memory(
     funcs: dict[str, Callable], kernel: Callable, n_q: int, nussbaums: tuple, nonlinear: tuple
 ) -> PlantKernels:
+    # Always the counted build: the plant functions are called as they are (they return arrays).
     namespace = {
         "np": np,
         "math": math,
         "njit": numba.njit,
         "prange": numba.prange,
         "CACHE": False,
+        "LEAN": False,
         "actuator_eval": _compiled.actuator_eval,
         "actuator_eval_row": _compiled.actuator_eval_row,
         "leader_eval": _compiled.leader_eval,
@@ -534,13 +554,23 @@ def _in_memory(
     names = ("rhs", "derive", "initial_step", "advance")
     rhs, derive, initial_step, advance = (namespace[k] for k in names)
     sampled = (namespace["run_sampled"], namespace["derive_held"])
-    return PlantKernels(rhs, derive, initial_step, advance, False, namespace["run_batch"], *sampled)
+    return PlantKernels(rhs, derive, initial_step, advance, False, namespace["run_batch"], *sampled, False)
 
 
 def _on_disk(
-    sources: list[str], location: tuple[str, str], n_q: int, nussbaums: tuple, places: list, nonlinear: tuple
+    sources: list[str],
+    location: tuple[str, str],
+    n_q: int,
+    nussbaums: tuple,
+    places: list,
+    nonlinear: tuple,
+    lean: bool | None = None,
 ) -> PlantKernels:
+    """The module of the pair in the cache folder; ``lean`` None: lean when f and g are evaluated
+    follower by follower (an array function returns a new array, which only the counted build can)."""
     template, elementwise = _evaluate_elementwise(_template(nonlinear), sources)
+    if lean is None:
+        lean = "fx[:] = plant_f(" not in template and "gx[:] = plant_g(" not in template
     body = "\n\n\n".join([*sources, *elementwise]) + "\n\n" + _nussbaum_source(nussbaums) + template + "\n\n"
     body += _solver_source()
     body += _batch_source(n_q)
@@ -566,7 +596,7 @@ def _on_disk(
     kernel_line = (
         'controller_kernel = njit(inline="always")(_kernel.py_func)\n' if inline else "controller_kernel = _kernel\n"
     )
-    text = header + f"CACHE = {inline}\nN_PLANT_SIGNALS = {len(PLANT_SIGNALS)}\n" + kernel_line + "\n\n" + body
+    text = header + f"CACHE = {inline}\nLEAN = {lean}\nN_PLANT_SIGNALS = {len(PLANT_SIGNALS)}\n" + kernel_line + "\n\n" + body
     digest = hashlib.sha256()
     digest.update(text.encode())
     # numba's cache does not see changes in imported code, so their sources enter the name.
@@ -595,7 +625,7 @@ def _on_disk(
     # The module of a parallel kernel is written but compiled in memory (CACHE = False above).
     return PlantKernels(
         module.rhs, module.derive, module.initial_step, module.advance, inline, module.run_batch, module.run_sampled,
-        module.derive_held,
+        module.derive_held, lean,
     )  # fmt: skip
 
 
@@ -606,6 +636,7 @@ def plant_kernels(
     n_q: int = 1,
     nussbaums: tuple = (),
     nonlinear: tuple = (),
+    rhs_types: tuple | None = None,
 ) -> PlantKernels:
     """The compiled functions for the plant functions, fault schedule and controller kernel.
 
@@ -613,6 +644,9 @@ def plant_kernels(
     ``n_q`` the length of the controller's packed parameters (for ``run_batch``) and
     ``nussbaums`` the Nussbaum classes the controllers hold (``env.nussbaum`` dispatches over them),
     ``nonlinear`` the actuator classes that are not piecewise linear (``plant.act_code`` indexes them).
+    ``rhs_types``: numba types of a call of rhs; given, a lean rhs (see ``_TEMPLATE``) is compiled
+    for them at once, and where it cannot compile (the kernel or a plant function allocates an
+    array) the counted build is used instead.
     """
     nussbaums = tuple(sorted(set(nussbaums), key=lambda cls: cls.code))
     funcs = _plant_functions(agents, schedule)
@@ -630,6 +664,11 @@ def plant_kernels(
         if location is not None and len(portable) == len(sources) and len(found) == len(places) and importable:
             try:
                 kernels = _on_disk(portable, location, n_q, nussbaums, found, tuple(nonlinear))
+                if kernels.lean and rhs_types is not None:
+                    try:
+                        kernels.rhs.compile(rhs_types)
+                    except numba.core.errors.NumbaError:
+                        kernels = _on_disk(portable, location, n_q, nussbaums, found, tuple(nonlinear), lean=False)
             except OSError:
                 kernels = None  # an unwritable cache folder: compile in memory instead
         if kernels is None:
