@@ -596,7 +596,8 @@ def _on_disk(
     kernel_line = (
         'controller_kernel = njit(inline="always")(_kernel.py_func)\n' if inline else "controller_kernel = _kernel\n"
     )
-    text = header + f"CACHE = {inline}\nLEAN = {lean}\nN_PLANT_SIGNALS = {len(PLANT_SIGNALS)}\n" + kernel_line + "\n\n" + body
+    flags = f"CACHE = {inline}\nLEAN = {lean}\nN_PLANT_SIGNALS = {len(PLANT_SIGNALS)}\n"
+    text = header + flags + kernel_line + "\n\n" + body
     digest = hashlib.sha256()
     digest.update(text.encode())
     # numba's cache does not see changes in imported code, so their sources enter the name.
