@@ -71,7 +71,7 @@ def size_of(y, n, i):
 
 # Without reference counting (it holds no array past the call): the 11 arrays of ``mon`` would
 # otherwise cost an atomic increment and decrement each at every accepted step.
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # numba's stubs omit _nrt
 def record_step(t_new, y_new, slot, mon):
     """Fold the signals of a trial step that passed the error test (in ``mon``'s scratch) into
     the extrema and return RUNNING; or return SINGULAR, folding nothing, when an agent's

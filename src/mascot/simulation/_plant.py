@@ -667,7 +667,7 @@ def plant_kernels(
                 kernels = _on_disk(portable, location, n_q, nussbaums, found, tuple(nonlinear))
                 if kernels.lean and rhs_types is not None:
                     try:
-                        kernels.rhs.compile(rhs_types)
+                        kernels.rhs.compile(rhs_types)  # type: ignore[attr-defined]  # a numba dispatcher
                     except numba.core.errors.NumbaError:
                         kernels = _on_disk(portable, location, n_q, nussbaums, found, tuple(nonlinear), lean=False)
             except OSError:
