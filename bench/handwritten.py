@@ -8,16 +8,20 @@ normalisation), in one numba function; and SciPy's RK45 step control (the same t
 norm, safety factor and step bounds as mascot) in a loop around it. Both integrate 30 s at rtol
 1e-6, atol 1e-9 from the same initial state; the table gives their steps, right-hand-side
 evaluations and the time per evaluation (best of ``--repeat``, same process, compile excluded),
-and the last line ``ratio: mascot / baseline``.
+and the last line ``ratio: mascot / baseline``. A third row runs Scheme 1 with a kernel that
+allocates an array per call (``bench/_allocating.py``), which mascot compiles with numba's
+reference counting (same numbers, checked).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import time
 
 import numpy as np
+from _allocating import AllocatingScheme1
 from numba import njit
 
 N = 4
@@ -268,16 +272,22 @@ def main() -> None:
     y0 = initial_state()
     assert np.array_equal(np.sort(y0), np.sort(mascot_initial_state(problem, controller))), "initial states differ"
 
+    fields = {field.name: getattr(controller, field.name) for field in dataclasses.fields(controller)}
+    allocating = AllocatingScheme1(**fields)
     dp5(y0, args.t1, 1e-6, 1e-9)  # compile
     mascot.simulate(problem, controller, t1=args.t1, solver=solver)
-    base, ours = [], []
+    mascot.simulate(problem, allocating, t1=args.t1, solver=solver)
+    base, ours, counted = [], [], []
     for _ in range(args.repeat):
         start = time.perf_counter()
         y_end, steps, nfev = dp5(y0, args.t1, 1e-6, 1e-9)
         base.append(time.perf_counter() - start)
         result = mascot.simulate(problem, controller, t1=args.t1, solver=solver)
         ours.append(result.stats["solve_time_s"])
-    b, o = min(base), min(ours)
+        other = mascot.simulate(problem, allocating, t1=args.t1, solver=solver)
+        counted.append(other.stats["solve_time_s"])
+    assert np.array_equal(other.states, result.states), "the counted build computed other numbers"
+    b, o, c = min(base), min(ours), min(counted)
     m_steps, m_nfev = result.stats["steps"], result.stats["nfev"]
     print(f"Case 1, {args.t1:g} s, RK45 rtol 1e-6 atol 1e-9, exact alpha-dot; best of {args.repeat}, same process")
     print()
@@ -285,6 +295,8 @@ def main() -> None:
     print("|---|---|---|---|---|")
     print(f"| hand-written numba DP5 (baseline) | {b:.4f} | {steps} | {nfev} | {1e6 * b / nfev:.3f} |")
     print(f"| mascot `simulate`, solver loop | {o:.4f} | {m_steps} | {m_nfev} | {1e6 * o / m_nfev:.3f} |")
+    print(f"| mascot, a kernel that allocates (counted build) | {c:.4f} | {other.stats['steps']} | "
+          f"{other.stats['nfev']} | {1e6 * c / other.stats['nfev']:.3f} |")  # fmt: skip
     print()
     print(f"max |x_baseline(t1) - x_mascot(t1)|: {np.abs(y_end[:N] - result.x[-1]).max():.2e}")
     print(f"ratio: {o / b:.2f}")
