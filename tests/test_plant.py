@@ -151,5 +151,18 @@ def test_rhs_is_lean_where_it_can_be_and_counted_where_it_allocates(tmp_path, mo
     counted, counted_kernels = _build(_problem(damped), AllocatingScheme1(**fields))
     array_f, array_kernels = _build(_problem(damped_mean), mascot.paper_controller())
     assert lean_kernels.lean and not counted_kernels.lean and not array_kernels.lean
+    assert lean.stats["lean_rhs"] and not counted.stats["lean_rhs"]
     # The same arithmetic with and without reference counting: the same numbers.
     assert np.array_equal(lean.states, counted.states) and np.array_equal(lean.states, array_f.states)
+
+
+def test_the_paper_cases_and_shipped_scenarios_run_the_lean_right_hand_side():
+    from mascot.scenario import builtin_scenario
+
+    runs = [(mascot.case1(), mascot.paper_controller("exact")), (mascot.case2(), mascot.Scheme2.published())]
+    for name in ("case1-per-agent-faults", "case1-digital"):
+        scenario = builtin_scenario(name)
+        runs.append((scenario.problem, scenario.controller, scenario.implementation))
+    for problem, controller, *implementation in runs:
+        result = mascot.simulate(problem, controller, t1=0.05, implementation=(implementation or [None])[0])
+        assert result.stats["lean_rhs"], problem.name

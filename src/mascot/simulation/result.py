@@ -227,7 +227,9 @@ class SimulationResult:
         What happened, in words.
     stats : dict
         Solver statistics: steps, rejected steps, right-hand-side evaluations, alpha-dot events,
-        compile and run wall times (s).
+        compile and run wall times (s), whether the compiled code came from the disk cache
+        (``cached_on_disk``) and whether the right-hand side is the lean build without reference
+        counting (``lean_rhs``; False when the kernel or a plant function allocates arrays).
     attrs : dict
         Metadata: problem and controller names, solver options, horizon.
     extrema : Extrema or None

@@ -260,6 +260,7 @@ def simulate(
         **done.stats,
         "compile_time_s": compile_time,
         "cached_on_disk": kernels.cached_on_disk,
+        "lean_rhs": kernels.lean,
         "solve_time_s": solve_time,
     }
     attrs = {
