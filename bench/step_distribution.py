@@ -3,16 +3,16 @@
 Run by hand: ``python bench/step_distribution.py [--sizes 64,256,1024] [--t1 30]``. Case 1's
 dynamics and Scheme 1 on ``Graph.random_tree(n, seed=0)`` (the problems of ``bench/scaling.py``),
 integrated by a copy of mascot's RK45 loop (SciPy's step control, rtol 1e-6, atol 1e-9) around
-mascot's compiled right-hand side, which at every accepted step also splits the error estimate
-by follower (its x, v and controller states). The follower whose part of the error norm is
-largest is the one that set the step. ``e_a`` is follower a's own RMS error over its states; a
-follower integrated alone, with the same tolerance, would take a step ``(e / e_a)^(1/5)`` times
-the shared one (``e``: the shared norm). Printed per size: the steps and that they equal
-``mascot.simulate``'s; how many followers set 50 % and 90 % of the steps; the median over steps
-of the median and of the 10 % quantile of that step ratio over followers; and the bound on what
-per-follower steps could save, the ratio of evaluations of the shared step (n per step) to the
-sum over followers of their own, ``n / sum_a (e_a / e)^(1/5)``, averaged over the steps (no
-coupling cost counted: an upper bound for a multirate scheme).
+mascot's compiled right-hand side, which at every accepted step also splits the error estimate by
+follower (its x, v and controller states). The follower whose part of the error norm is largest
+is the one that set the step. ``e_a`` is follower a's own RMS error over its states; a follower
+integrated alone, with the same tolerance, would take a step ``(e / e_a)^(1/5)`` times the shared
+one (``e``: the shared norm; taken as 10 where e_a is exactly 0). Printed per size: the steps and
+that they equal ``mascot.simulate``'s; how many followers set 50 % and 90 % of the steps; the
+median over steps of the median and of the 10 % quantile of that step ratio over followers; and
+the bound on what per-follower steps could save, the ratio of evaluations of the shared step (n
+per step) to the sum over followers of their own, ``n / sum_a (e_a / e)^(1/5)``, averaged over
+the steps (no coupling cost counted: an upper bound for a multirate scheme).
 """
 
 from __future__ import annotations

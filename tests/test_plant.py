@@ -159,10 +159,13 @@ def test_rhs_is_lean_where_it_can_be_and_counted_where_it_allocates(tmp_path, mo
 def test_the_paper_cases_and_shipped_scenarios_run_the_lean_right_hand_side():
     from mascot.scenario import builtin_scenario
 
-    runs = [(mascot.case1(), mascot.paper_controller("exact")), (mascot.case2(), mascot.Scheme2.published())]
+    runs = [
+        (mascot.case1(), mascot.paper_controller("exact"), None),
+        (mascot.case2(), mascot.Scheme2.published(), None),
+    ]
     for name in ("case1-per-agent-faults", "case1-digital"):
         scenario = builtin_scenario(name)
         runs.append((scenario.problem, scenario.controller, scenario.implementation))
-    for problem, controller, *implementation in runs:
-        result = mascot.simulate(problem, controller, t1=0.05, implementation=(implementation or [None])[0])
+    for problem, controller, implementation in runs:
+        result = mascot.simulate(problem, controller, t1=0.05, implementation=implementation)
         assert result.stats["lean_rhs"], problem.name

@@ -60,6 +60,8 @@ def kernels_for(problem: Problem, controller: Controller, *, kernel=None, n_q: i
 
     ``kernel`` defaults to the controller's serial kernel, ``n_q`` to the length of its packed
     parameters, ``nussbaums`` to the Nussbaum classes it holds (a batch passes those of every run).
+    The argument types of a call of the pair's right-hand side go along, so that the lean build
+    is tried for them when the module is first made (``plant_kernels``).
     """
     from ._plant import plant_kernels
 
