@@ -569,8 +569,11 @@ def _on_disk(
     """The module of the pair in the cache folder; ``lean`` None: lean when f and g are evaluated
     follower by follower (an array function returns a new array, which only the counted build can)."""
     template, elementwise = _evaluate_elementwise(_template(nonlinear), sources)
+    # See below for ``inline``; numba's parfor lowering fails for a parallel kernel called from a
+    # lean rhs, so that path is counted from the start instead of after a failed compile.
+    inline = not getattr(kernel_dispatcher(location), "targetoptions", {}).get("parallel", False)
     if lean is None:
-        lean = "fx[:] = plant_f(" not in template and "gx[:] = plant_g(" not in template
+        lean = inline and "fx[:] = plant_f(" not in template and "gx[:] = plant_g(" not in template
     body = "\n\n\n".join([*sources, *elementwise]) + "\n\n" + _nussbaum_source(nussbaums) + template + "\n\n"
     body += _solver_source()
     body += _batch_source(n_q)
@@ -592,7 +595,6 @@ def _on_disk(
     # cacheable; a parallel kernel cannot be inlined into the serial rhs, and passing the
     # dispatch to it embeds an address, so its module is compiled in memory every process
     # (about 20 s for Scheme 1; numba's parfor lowering fails on a parallel rhs that inlines it).
-    inline = not getattr(kernel_dispatcher(location), "targetoptions", {}).get("parallel", False)
     kernel_line = (
         'controller_kernel = njit(inline="always")(_kernel.py_func)\n' if inline else "controller_kernel = _kernel\n"
     )
