@@ -60,23 +60,25 @@ def kernels_for(problem: Problem, controller: Controller, *, kernel=None, n_q: i
 
     ``kernel`` defaults to the controller's serial kernel, ``n_q`` to the length of its packed
     parameters, ``nussbaums`` to the Nussbaum classes it holds (a batch passes those of every run).
-    The argument types of a call of the pair's right-hand side go along, so that the lean build
-    is tried for them when the module is first made (``plant_kernels``).
+    The argument types of a call of the pair's right-hand side go along (computed only when the
+    module is first made), so that the lean build is tried for them (``plant_kernels``).
     """
     from ._plant import plant_kernels
 
-    p = pack(problem, controller)
-    y = initial_state(problem, controller)
-    sig = np.zeros((len(signal_names(controller)), problem.n))
-    call = (0.0, y, p, np.empty_like(y), sig, np.zeros(1 + len(controller.counter_names)))
+    def rhs_types() -> tuple:
+        y = initial_state(problem, controller)
+        sig = np.zeros((len(signal_names(controller)), problem.n))
+        call = (0.0, y, pack(problem, controller), np.empty_like(y), sig, np.zeros(1 + len(controller.counter_names)))
+        return tuple(numba.typeof(value) for value in call)
+
     return plant_kernels(
         problem.agents,
         type(controller).kernel if kernel is None else kernel,
         schedule_for(problem.actuators),
-        len(p[1]) if n_q is None else n_q,
+        len(controller.pack(problem)) if n_q is None else n_q,
         controller.nussbaum_functions() if nussbaums is None else nussbaums,
         nonlinear_classes(problem.actuators),
-        tuple(numba.typeof(value) for value in call),
+        rhs_types,
     )
 
 

@@ -569,8 +569,11 @@ def _on_disk(
     """The module of the pair in the cache folder; ``lean`` None: lean when f and g are evaluated
     follower by follower (an array function returns a new array, which only the counted build can)."""
     template, elementwise = _evaluate_elementwise(_template(nonlinear), sources)
-    # See below for ``inline``; numba's parfor lowering fails for a parallel kernel called from a
-    # lean rhs, so that path is counted from the start instead of after a failed compile.
+    # The kernel is inlined into rhs (numba IR), so env.nussbaum is a direct call and rhs stays
+    # cacheable; a parallel kernel cannot be inlined into the serial rhs, and passing the
+    # dispatch to it embeds an address, so its module is compiled in memory every process
+    # (about 20 s for Scheme 1; numba's parfor lowering fails on a parallel rhs that inlines it).
+    # That lowering also fails for a parallel kernel called from a lean rhs: it is counted at once.
     inline = not getattr(kernel_dispatcher(location), "targetoptions", {}).get("parallel", False)
     if lean is None:
         lean = inline and "fx[:] = plant_f(" not in template and "gx[:] = plant_g(" not in template
@@ -591,10 +594,6 @@ def _on_disk(
         kernel_name=location[1],
         nussbaum_imports=imports,
     )
-    # The kernel is inlined into rhs (numba IR), so env.nussbaum is a direct call and rhs stays
-    # cacheable; a parallel kernel cannot be inlined into the serial rhs, and passing the
-    # dispatch to it embeds an address, so its module is compiled in memory every process
-    # (about 20 s for Scheme 1; numba's parfor lowering fails on a parallel rhs that inlines it).
     kernel_line = (
         'controller_kernel = njit(inline="always")(_kernel.py_func)\n' if inline else "controller_kernel = _kernel\n"
     )
@@ -639,7 +638,7 @@ def plant_kernels(
     n_q: int = 1,
     nussbaums: tuple = (),
     nonlinear: tuple = (),
-    rhs_types: tuple | None = None,
+    rhs_types: Callable[[], tuple] | None = None,
 ) -> PlantKernels:
     """The compiled functions for the plant functions, fault schedule and controller kernel.
 
@@ -647,9 +646,9 @@ def plant_kernels(
     ``n_q`` the length of the controller's packed parameters (for ``run_batch``) and
     ``nussbaums`` the Nussbaum classes the controllers hold (``env.nussbaum`` dispatches over them),
     ``nonlinear`` the actuator classes that are not piecewise linear (``plant.act_code`` indexes them).
-    ``rhs_types``: numba types of a call of rhs; given, a lean rhs (see ``_TEMPLATE``) is compiled
-    for them at once, and where it cannot compile (the kernel or a plant function allocates an
-    array) the counted build is used instead.
+    ``rhs_types``: gives the numba types of a call of rhs; given, a lean rhs (see ``_TEMPLATE``)
+    is compiled for them when the module is made, and where it cannot compile (the kernel or a
+    plant function allocates an array) the counted build is used instead.
     """
     nussbaums = tuple(sorted(set(nussbaums), key=lambda cls: cls.code))
     funcs = _plant_functions(agents, schedule)
@@ -669,7 +668,7 @@ def plant_kernels(
                 kernels = _on_disk(portable, location, n_q, nussbaums, found, tuple(nonlinear))
                 if kernels.lean and rhs_types is not None:
                     try:
-                        kernels.rhs.compile(rhs_types)  # type: ignore[attr-defined]  # a numba dispatcher
+                        kernels.rhs.compile(rhs_types())  # type: ignore[attr-defined]  # a numba dispatcher
                     except numba.core.errors.NumbaError:
                         kernels = _on_disk(portable, location, n_q, nussbaums, found, tuple(nonlinear), lean=False)
             except OSError:
