@@ -83,6 +83,7 @@ MALFORMED = [
     (variant("controller.scheme", "scheme3"), r"controller\.scheme: unknown option 'scheme3'"),
     (variant("controller.alpha_dot", "implicit"), r"controller\.alpha_dot: unknown option 'implicit'"),
     (variant("solver.method", "Euler"), r"solver\.method: unknown option 'Euler'"),
+    (variant("solver.step_control", "PID"), r"solver\.step_control: unknown option 'PID'"),
     (variant("graph.builder", "ring"), r"graph\.builder: unknown option 'ring'"),
     (variant("controller.nussbaum", "kappa3cos"), r"controller\.nussbaum\.type: unknown option 'kappa3cos'"),
     # graphs
@@ -225,6 +226,8 @@ def test_base_scenario_is_valid_and_fills_defaults():
     sc = loads_scenario(tomli_w.dumps(BASE))
     assert sc.problem.n == 2 and sc.t1 == 2.0 and sc.saveat == 0.01
     assert sc.settings["controller"]["rho1"] == 50.0 and sc.settings["solver"]["method"] == "RK45"
+    assert sc.solver.step_control == "I"
+    assert loads_scenario(tomli_w.dumps(variant("solver.step_control", "PI"))).solver.step_control == "PI"
     # The resolved settings load to the same settings.
     assert loads_scenario(sc.to_toml()).settings == sc.settings
 

@@ -1,5 +1,7 @@
 """The simulator on the paper's cases: the issue's bars, and the solver's behaviour."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -74,6 +76,28 @@ def test_max_steps_stops_with_status():
 def test_progress_bar_pauses_do_not_change_the_steps():
     plain = mascot.simulate(mascot.case1(), mascot.paper_controller(), t1=5.0)
     shown = mascot.simulate(mascot.case1(), mascot.paper_controller(), t1=5.0, progress=True)
+    np.testing.assert_array_equal(plain.states, shown.states)
+    assert plain.stats["steps"] == shown.stats["steps"]
+
+
+@pytest.mark.parametrize("method", ["RK45", "DOP853"])
+def test_pi_step_control_rejects_fewer_steps_and_agrees_within_the_tolerance(method):
+    """Hairer's PI control changes the step sequence, not the solution beyond the tolerance."""
+    solver = mascot.SolverOptions(method=method, rtol=1e-8, atol=1e-11)
+    plain = mascot.simulate(mascot.case1(), mascot.paper_controller(), t1=10.0, saveat=0.1, solver=solver)
+    pi = mascot.simulate(
+        mascot.case1(), mascot.paper_controller(), t1=10.0, saveat=0.1, solver=replace(solver, step_control="PI")
+    )
+    assert plain.success and pi.success and pi.attrs["solver_step_control"] == "PI"
+    assert pi.stats["rejected_steps"] < plain.stats["rejected_steps"]
+    assert np.abs(pi.x - plain.x).max() < 1e-5
+    assert not np.array_equal(pi.x, plain.x)  # the option reaches the compiled loop
+
+
+def test_pi_step_control_keeps_its_memory_across_progress_pauses():
+    solver = mascot.SolverOptions(step_control="PI")
+    plain = mascot.simulate(mascot.case1(), mascot.paper_controller(), t1=5.0, solver=solver)
+    shown = mascot.simulate(mascot.case1(), mascot.paper_controller(), t1=5.0, solver=solver, progress=True)
     np.testing.assert_array_equal(plain.states, shown.states)
     assert plain.stats["steps"] == shown.stats["steps"]
 

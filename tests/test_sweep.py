@@ -108,6 +108,8 @@ seed = 7
         ),
         ('base = "case1"\n[grid]\n"controller.rho1" = [-1.0]', "run 0: rho1"),
         ('base = "case1"\nt1 = "long"', "t1: expected a number"),
+        ('base = "case1"\nmethod = "RK4"', "method: unknown option 'RK4'"),
+        ('base = "case1"\nstep_control = "PID"', "step_control: unknown option 'PID'"),
         ("base = [", "invalid TOML"),
     ],
 )
@@ -129,6 +131,14 @@ def test_bad_sweep_files_get_one_line_naming_the_key(text, message):
 def test_bad_verify_settings_are_refused(text, message):
     with pytest.raises(SweepError, match=message):
         loads_sweep(text, source="s.toml")
+
+
+def test_the_sweep_sets_the_integrator_of_every_run_over_the_base():
+    base = loads_sweep(SMALL)
+    sweep = loads_sweep(SMALL.replace("t1 = 1.0", 't1 = 1.0\nmethod = "DOP853"\nstep_control = "PI"\nrtol = 1e-7'))
+    assert (base.solver.method, base.solver.step_control) == ("RK45", "I")
+    assert (sweep.solver.method, sweep.solver.step_control, sweep.solver.rtol) == ("DOP853", "PI", 1e-7)
+    assert sweep.solver.atol == base.solver.atol and sweep.fingerprint != base.fingerprint
 
 
 def test_ambiguous_or_inconsistent_sweep_files_are_refused():

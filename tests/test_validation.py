@@ -90,6 +90,8 @@ def test_simulate_errors(kw, match):
 def test_solver_option_errors():
     with pytest.raises(ValueError, match=r"^method: unknown option 'Euler'"):
         SolverOptions(method="Euler")
+    with pytest.raises(ValueError, match=r"^step_control: unknown option 'PID'; choose one of 'I', 'PI'"):
+        SolverOptions(step_control="PID")
     with pytest.raises(ValueError, match=r"^rtol: must be > 0"):
         SolverOptions(rtol=0.0)
     with pytest.raises(ValueError, match=r"^max_steps: expected an integer in \[0, 2\^63 - 1\]"):

@@ -168,7 +168,12 @@ def run_scenario(
         "metrics": tracking_metrics(result),
         "theory": theory_summary(problem.graph, controller) if isinstance(controller, Scheme1) else None,
         "solver_stats": result.stats,
-        "solver": {"method": scenario.solver.method, "rtol": scenario.solver.rtol, "atol": scenario.solver.atol},
+        "solver": {
+            "method": scenario.solver.method,
+            "step_control": scenario.solver.step_control,
+            "rtol": scenario.solver.rtol,
+            "atol": scenario.solver.atol,
+        },
         "verification": None if result.verification is None else result.verification.to_dict(),
         "implementation": _implementation_report(scenario.implementation, result),
         "figures": [p.name for p in figures],

@@ -144,6 +144,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     common.add_argument("--formats", type=_formats, default=("png",), help="figure formats, e.g. png,pdf")
     common.add_argument("--method", choices=("RK45", "DOP853"), default=None, help="adaptive integrator (RK45)")
+    common.add_argument(
+        "--step-control", choices=("I", "PI"), default=None,
+        help="step-size control: I (SciPy's, the default) or PI (Hairer's stabilised)",
+    )  # fmt: skip
     common.add_argument("--rtol", type=_positive_float, default=None, help="relative tolerance (1e-6)")
     common.add_argument("--atol", type=_positive_float, default=None, help="absolute tolerance (1e-9)")
     common.add_argument("--no-progress", action="store_true", help="hide the progress bar")
@@ -461,6 +465,7 @@ def _capped_solver(args, max_steps: int) -> SolverOptions:
     defaults = SolverOptions()
     return SolverOptions(
         method=args.method or defaults.method,
+        step_control=args.step_control or defaults.step_control,
         rtol=args.rtol or defaults.rtol,
         atol=args.atol or defaults.atol,
         max_steps=max_steps,
@@ -468,7 +473,7 @@ def _capped_solver(args, max_steps: int) -> SolverOptions:
 
 
 def _dispatch(args, parser) -> int:
-    solver_opts = dict(method=args.method, rtol=args.rtol, atol=args.atol)
+    solver_opts = dict(method=args.method, step_control=args.step_control, rtol=args.rtol, atol=args.atol)
     overrides = dict(controller__alpha_dot=args.alpha_dot, **{f"solver__{k}": v for k, v in solver_opts.items()})
     progress = not args.no_progress
     if args.command == "compare":

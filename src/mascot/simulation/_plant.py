@@ -51,6 +51,7 @@ _SOLVER_CONSTANTS = (
     "ST_STATUS",
     "ST_STEPS",
     "ST_REJECTED",
+    "ST_ERR_PREVIOUS",
     "ERROR_DOP853",
     "DENSE_DOP853",
 )

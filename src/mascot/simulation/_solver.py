@@ -1,7 +1,11 @@
 """Compiled explicit Runge-Kutta integrator with adaptive steps (Dormand-Prince 5(4), DOP853).
 
 The step-size control is SciPy's (``scipy.integrate.RK45`` / ``DOP853``): same tableaux, error
-norms, safety factor 0.9 and step factors in [0.2, 10]. Each method is a ``Tableau`` that carries
+norms, safety factor 0.9 and step factors in [0.2, 10]. With ``step_control="PI"`` the factor is
+Hairer's stabilised (Lund) PI control of DOPRI5 and DOP853 instead,
+``0.9 err^-(1/(q+1) - 0.75 beta) err_prev^beta`` with beta = 0.04 (``err_prev``: the error of the
+last accepted step, at least 1e-4); it damps the alternation of accepted and rejected steps where
+stability, not accuracy, limits the step. Each method is a ``Tableau`` that carries
 its own dense output: for RK45 a cubic Hermite interpolation between accepted steps from the
 values and derivatives at both ends (both known after every step); for DOP853 the method's own
 7th-order interpolant (three more stages on a step that passes an output time). The loop can
@@ -36,7 +40,7 @@ from ._monitor import (  # noqa: F401
 )
 
 # Layout of the solver state array.
-ST_T, ST_H, ST_GRID, ST_STATUS, ST_STEPS, ST_REJECTED = range(6)
+ST_T, ST_H, ST_GRID, ST_STATUS, ST_STEPS, ST_REJECTED, ST_ERR_PREVIOUS = range(7)
 
 
 # Error estimators and dense outputs the compiled loop knows.
@@ -51,7 +55,7 @@ class Tableau(NamedTuple):
     and the FSAL stage; ``error_order``: the exponent of the step-size control; ``error_kind``
     and ``dense_kind``: which estimator and which interpolant (``ERROR_*``, ``DENSE_*``);
     ``a_extra, c_extra, d``: the extra stages and coefficients of DOP853's interpolant (empty
-    otherwise).
+    otherwise); ``beta``: the PI coefficient of the step-size control (0: SciPy's control).
     """
 
     a: np.ndarray
@@ -66,13 +70,21 @@ class Tableau(NamedTuple):
     a_extra: np.ndarray
     c_extra: np.ndarray
     d: np.ndarray
+    beta: float
 
 
 METHODS = ("RK45", "DOP853")
+STEP_CONTROLS = ("I", "PI")
+# Hairer's default for the stabilised step-size control (DOPRI5's WORK(5)).
+PI_BETA = 0.04
 
 
-def tableau(method: str) -> Tableau:
-    """The ``Tableau`` of ``RK45`` (Dormand-Prince 5(4)) or ``DOP853`` (8(5,3)), float64."""
+def tableau(method: str, step_control: str = "I") -> Tableau:
+    """The ``Tableau`` of ``RK45`` (Dormand-Prince 5(4)) or ``DOP853`` (8(5,3)), float64, with the
+    step-size control ``"I"`` (SciPy's) or ``"PI"`` (Hairer's stabilised one)."""
+    if step_control not in STEP_CONTROLS:
+        raise ValueError(f"step_control: unknown step-size control {step_control!r}; choose 'I' or 'PI'")
+    beta = PI_BETA if step_control == "PI" else 0.0
     if method == "RK45":
         a = np.array(
             [
@@ -88,7 +100,9 @@ def tableau(method: str) -> Tableau:
         c = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1])
         e = np.array([-71 / 57600, 0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
         none = np.zeros((0, 0))
-        return Tableau(a, b, c, e, np.zeros(7), np.zeros(7), 4, ERROR_RK45, DENSE_HERMITE, none, np.zeros(0), none)
+        return Tableau(
+            a, b, c, e, np.zeros(7), np.zeros(7), 4, ERROR_RK45, DENSE_HERMITE, none, np.zeros(0), none, beta
+        )
     if method == "DOP853":
         s = _dop853.N_STAGES
         return Tableau(
@@ -104,6 +118,7 @@ def tableau(method: str) -> Tableau:
             np.ascontiguousarray(_dop853.A_EXTRA, dtype=np.float64),
             np.asarray(_dop853.C_EXTRA, dtype=np.float64),
             np.ascontiguousarray(_dop853.D, dtype=np.float64),
+            beta,
         )
     raise ValueError(f"method: unknown integrator {method!r}; choose 'RK45' or 'DOP853'")
 
@@ -160,6 +175,9 @@ def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_s
     n_extra = tab.c_extra.size
     n = y.size
     expo = -1.0 / (tab.error_order + 1.0)
+    beta = tab.beta
+    expo_pi = expo + 0.75 * beta
+    err_previous = st[ST_ERR_PREVIOUS]
     k = np.empty((n_stages + 1 + n_extra, n))
     dense = np.empty((tab.d.shape[0] + 3, n))
     y_new = np.empty(n)
@@ -250,14 +268,18 @@ def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_s
                     err += (hh * sums[i] / scale) ** 2
                 err = math.sqrt(err / n)
             if err < 1.0:
-                factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err**expo)
+                if beta == 0.0:
+                    factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err**expo)
+                else:
+                    factor = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err**expo_pi * err_previous**beta))
+                    err_previous = max(err, 1e-4)
                 if rejected_here:
                     factor = min(factor, 1.0)
                 h = hh * factor
                 break
             # Also taken when err is NaN (a non-finite stage): shrink and retry.
             if err == err:
-                h = hh * max(0.2, 0.9 * err**expo)
+                h = hh * max(0.2, 0.9 * err ** (expo if beta == 0.0 else expo_pi))
             else:
                 h = hh * 0.2
             rejected_here = True
@@ -331,3 +353,4 @@ def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_s
     st[ST_STATUS] = status
     st[ST_STEPS] = steps
     st[ST_REJECTED] = rejected
+    st[ST_ERR_PREVIOUS] = err_previous

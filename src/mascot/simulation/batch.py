@@ -174,7 +174,7 @@ def simulate_batch(
     if int(chunk_size) != chunk_size or chunk_size < 1:
         raise ValueError(f"chunk_size: expected a positive integer, got {chunk_size!r}")
     grid = _grid(float(t0), float(t1), saveat)
-    tab = _solver.tableau(solver.method)
+    tab = _solver.tableau(solver.method, solver.step_control)
     rows: list[dict] = []
     results: list[SimulationResult] | None = [] if keep_results else None
     kernels = None

@@ -31,7 +31,7 @@ from ._monitor import (
     INFO_SIZE,
     INTEGRAL_ROWS,
 )
-from ._solver import METHODS
+from ._solver import METHODS, STEP_CONTROLS
 from .implementation import Implementation, SampledData, pack_sampler
 from .result import Extrema, SimulationError, SimulationResult, Verification
 
@@ -68,6 +68,9 @@ class SolverOptions:
         A single run of at least this many agents shares the agents among numba's threads,
         when the controller has a ``parallel_kernel`` (0: never). The states are the same
         either way; ``simulate_batch`` always runs each run on one thread.
+    step_control : {"I", "PI"}
+        The step-size control: SciPy's (``I``) or Hairer's stabilised PI control (``PI``, beta
+        0.04, as DOPRI5), which rejects fewer steps where stability limits the step size.
     """
 
     method: str = param("RK45", "RK45 (Dormand-Prince 5(4)) or DOP853 (8(5,3))", kind="choice", options=METHODS)
@@ -80,9 +83,12 @@ class SolverOptions:
         128, "from this many agents on, a run shares the agents among threads (0: never)", kind="integer",
         nonnegative=True,
     )  # fmt: skip
+    step_control: str = param("I", "step-size control: I (SciPy's) or PI (Hairer's stabilised)", kind="choice",
+                              options=STEP_CONTROLS)  # fmt: skip
 
     def __post_init__(self) -> None:
         choice("method", self.method, METHODS)
+        choice("step_control", self.step_control, STEP_CONTROLS)
         finite_scalar("rtol", self.rtol, positive_only=True)
         finite_scalar("atol", self.atol, positive_only=True)
         finite_scalar("max_abs_state", self.max_abs_state, positive_only=True)
@@ -198,7 +204,7 @@ def simulate(
         raise TypeError(
             f"agents: the plant functions or the controller kernel could not be compiled by numba: {reason}"
         ) from exc
-    tab = _solver.tableau(solver.method)
+    tab = _solver.tableau(solver.method, solver.step_control)
     run.st[_solver.ST_H] = kernels.initial_step(
         t0, run.y, run.fy, run.p, solver.rtol, solver.atol, tab.error_order, t1 - t0, run.counters
     )
@@ -429,7 +435,7 @@ def start_run(
     integrals = np.zeros((INTEGRAL_ROWS, n))
     mon = (sig, track, envelope, peak, np.full_like(peak, t0), np.int64(sing_row), diag, info,
            integrand_rows, integrals, previous)  # fmt: skip
-    st = np.array([t0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    st = np.array([t0, 0.0, 0.0, 0.0, 0.0, 0.0, 1e-4])
     out = np.full((grid.size, y.size), np.nan)
     if grid[0] == t0:
         out[0] = y

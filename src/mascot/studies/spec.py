@@ -13,6 +13,8 @@ and seeded random draws from stated distributions. The runs are their product, i
     chunk_size = 8                 # runs per task and per part file of the table
     # t1 = 30.0                    # horizon (s); default the scenario's
     # max_steps = 3000000          # step cap of each run (a run that hits it is inconclusive)
+    # method = "DOP853"            # integrator of every run (RK45 or DOP853); default the scenario's
+    # step_control = "PI"          # its step-size control (I or PI); default the scenario's
     # rtol = 1e-8                  # tolerances of every run; default the scenario's
     # atol = 1e-11
     # verify = "all"               # re-run every run (or an integer: a seeded sample) at rtol/100
@@ -52,6 +54,7 @@ from .. import __version__
 from ..reader import Reader, kind_of, parse_toml, read_text, shipped_text
 from ..scenario import BUILTIN, Scenario, ScenarioError, builtin_scenario, check_output_times, load_scenario
 from ..simulation._engine import initial_state
+from ..simulation._solver import METHODS, STEP_CONTROLS
 from ..simulation.batch import apply_implementation, apply_variation, check_same_structure
 
 __all__ = ["Sweep", "SweepError", "load_sweep", "loads_sweep", "builtin_sweep", "BUILTIN_SWEEPS"]
@@ -66,6 +69,8 @@ TOP_KEYS = (
     "t1",
     "saveat",
     "max_steps",
+    "method",
+    "step_control",
     "rtol",
     "atol",
     "verify",
@@ -141,8 +146,8 @@ class Sweep:
 
     @property
     def solver(self):
-        """The base scenario's solver options with the sweep's step cap (and tolerances, if set)."""
-        tolerances = {k: self.settings[k] for k in ("rtol", "atol") if k in self.settings}
+        """The base scenario's solver options with the sweep's step cap (and integrator settings, if set)."""
+        tolerances = {k: self.settings[k] for k in ("method", "step_control", "rtol", "atol") if k in self.settings}
         return dataclasses.replace(self.scenario.solver, max_steps=self.settings["max_steps"], **tolerances)
 
     @property
@@ -186,8 +191,8 @@ class Sweep:
             ("horizon", f"{self.t1:g} s"),
             (
                 "solver",
-                f"{self.solver.method} rtol {self.solver.rtol:g}, atol {self.solver.atol:g}, "
-                f"at most {self.solver.max_steps:,} steps",
+                f"{self.solver.method} ({self.solver.step_control} step control) rtol {self.solver.rtol:g}, "
+                f"atol {self.solver.atol:g}, at most {self.solver.max_steps:,} steps",
             ),  # fmt: skip
             ("verify", s.get("verify", False)),
         ]
@@ -396,6 +401,10 @@ def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = Fal
     if settings["verify_rounds"] > 3:
         r.fail("verify_rounds", f"at most 3 (each round divides the tolerances by verify_factor again), got "
                f"{settings['verify_rounds']}")  # fmt: skip
+    if "method" in raw:
+        settings["method"] = r.choice(raw["method"], "method", METHODS)
+    if "step_control" in raw:
+        settings["step_control"] = r.choice(raw["step_control"], "step_control", STEP_CONTROLS)
     for key in ("rtol", "atol"):
         if key in raw:
             settings[key] = r.number(raw[key], key, positive=True)
