@@ -66,3 +66,4 @@ def test_scenarios_and_sweeps_show_a_compact_table():
     assert "scheme1: rho1 50.0" in scenario and "4, 3 graph edges, 1 hearing the leader" in scenario
     sweep = builtin_sweep("directions-case1")._repr_html_()
     assert "256 (chunks of 4)" in sweep and "rtol 1e-08" in sweep and "<td style='text-align:left'>all</td>" in sweep
+    assert "DOP853 (I step control)" in sweep

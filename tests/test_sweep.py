@@ -361,6 +361,7 @@ def test_report_of_a_direction_study_has_the_heat_map_and_the_summary(tmp_path, 
     text = study.read_text()
     assert "## By number of negative control directions" in text
     assert "Outcomes: tracked" in text and "(sum 16)" in text and "sign_patterns.png" in text
+    assert "Integrator: RK45 (I step control) rtol 1e-06, atol 1e-09, at most 3,000,000 steps." in text
     assert (tmp_path / "report" / "sign_patterns.png").stat().st_size > 10_000
     assert (tmp_path / "report" / "metric_distributions.png").exists()
 

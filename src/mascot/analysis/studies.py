@@ -183,6 +183,8 @@ def study_markdown(frame: pd.DataFrame, meta: dict, figures: list[str], band: fl
         "Solver status: " + ", ".join(f"{k} {v}" for k, v in counts.items()) + ".",
         "",
     ]
+    if meta.get("solver"):
+        lines[-1:-1] = [f"Integrator: {meta['solver']}."]
     if "verified" in frame and frame["verified"].fillna(False).astype(bool).any():
         verified = frame[frame["verified"].fillna(False).astype(bool)]
         confirmed = verified["converged"].fillna(False).astype(bool)

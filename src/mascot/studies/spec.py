@@ -151,6 +151,15 @@ class Sweep:
         return dataclasses.replace(self.scenario.solver, max_steps=self.settings["max_steps"], **tolerances)
 
     @property
+    def solver_line(self) -> str:
+        """The integrator of every run in words, for reports."""
+        s = self.solver
+        return (
+            f"{s.method} ({s.step_control} step control) rtol {s.rtol:g}, atol {s.atol:g}, "
+            f"at most {s.max_steps:,} steps"
+        )
+
+    @property
     def verified_runs(self) -> frozenset:
         """Indices of the runs re-run at tighter tolerances (``verify``: all, or a seeded sample)."""
         verify = self.settings.get("verify", False)
@@ -189,11 +198,7 @@ class Sweep:
                 f"{s['random']['draws']} of {', '.join(self.random_keys)}" if self.random_keys else "none",
             ),  # fmt: skip
             ("horizon", f"{self.t1:g} s"),
-            (
-                "solver",
-                f"{self.solver.method} ({self.solver.step_control} step control) rtol {self.solver.rtol:g}, "
-                f"atol {self.solver.atol:g}, at most {self.solver.max_steps:,} steps",
-            ),  # fmt: skip
+            ("solver", self.solver_line),
             ("verify", s.get("verify", False)),
         ]
         return html_table(f"Sweep {self.name}", rows)
@@ -212,6 +217,7 @@ class Sweep:
             "verify": self.settings.get("verify", False),
             "verify_factor": self.settings.get("verify_factor", 100.0),
             "verify_rounds": self.settings.get("verify_rounds", 1),
+            "solver": self.solver_line,
         }
 
 
