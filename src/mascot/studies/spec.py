@@ -147,8 +147,8 @@ class Sweep:
     @property
     def solver(self):
         """The base scenario's solver options with the sweep's step cap (and integrator settings, if set)."""
-        tolerances = {k: self.settings[k] for k in ("method", "step_control", "rtol", "atol") if k in self.settings}
-        return dataclasses.replace(self.scenario.solver, max_steps=self.settings["max_steps"], **tolerances)
+        overrides = {k: self.settings[k] for k in ("method", "step_control", "rtol", "atol") if k in self.settings}
+        return dataclasses.replace(self.scenario.solver, max_steps=self.settings["max_steps"], **overrides)
 
     @property
     def solver_line(self) -> str:
