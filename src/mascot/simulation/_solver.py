@@ -174,9 +174,9 @@ def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_s
     dense7 = tab.dense_kind == DENSE_DOP853
     n_extra = tab.c_extra.size
     n = y.size
-    expo = -1.0 / (tab.error_order + 1.0)
     beta = tab.beta
-    expo_pi = expo + 0.75 * beta
+    # SciPy's exponent -1/(q+1) when beta = 0 (then err_previous**beta is 1: SciPy's control exactly).
+    expo = -1.0 / (tab.error_order + 1.0) + 0.75 * beta
     err_previous = st[ST_ERR_PREVIOUS]
     k = np.empty((n_stages + 1 + n_extra, n))
     dense = np.empty((tab.d.shape[0] + 3, n))
@@ -268,18 +268,16 @@ def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_s
                     err += (hh * sums[i] / scale) ** 2
                 err = math.sqrt(err / n)
             if err < 1.0:
-                if beta == 0.0:
-                    factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err**expo)
-                else:
-                    factor = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err**expo_pi * err_previous**beta))
-                    err_previous = max(err, 1e-4)
+                # The lower bound 0.2 only binds under PI control (SciPy's factor is >= 0.9 here).
+                factor = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err**expo * err_previous**beta))
+                err_previous = max(err, 1e-4)
                 if rejected_here:
                     factor = min(factor, 1.0)
                 h = hh * factor
                 break
             # Also taken when err is NaN (a non-finite stage): shrink and retry.
             if err == err:
-                h = hh * max(0.2, 0.9 * err ** (expo if beta == 0.0 else expo_pi))
+                h = hh * max(0.2, 0.9 * err**expo)
             else:
                 h = hh * 0.2
             rejected_here = True
