@@ -27,7 +27,8 @@ class Plant(NamedTuple):
     linear actuator uF = slope u + offset on the pieces separated by ``act_breaks[i]`` (padded
     with +inf where followers have fewer pieces); ``leader``: the packed leader; ``act_code``:
     -1 for a piecewise-linear actuator, else the code of follower i's nonlinear actuator, whose
-    constant parameters are ``act_params[i]``.
+    constant parameters are ``act_params[i]``; ``followers``: 0, 1, ..., n-1 (``Env.agents`` of an
+    evaluation of every follower).
     """
 
     n: Any
@@ -43,6 +44,7 @@ class Plant(NamedTuple):
     leader: np.ndarray
     act_code: np.ndarray
     act_params: np.ndarray
+    followers: np.ndarray
 
 
 class Env(NamedTuple):
@@ -54,11 +56,16 @@ class Env(NamedTuple):
     it; ``nussbaum``: the compiled ``nussbaum(code, parameter, kappa) -> (N, N')`` of the Nussbaum
     functions the controller holds (``Nussbaum.code`` and ``Nussbaum.parameter`` in the packed
     parameters select one); ``x_nb, v_nb``: per graph edge e (CSR order: follower i receives from
-    ``plant.indices[e]``), the neighbour's position and velocity as follower i has received it.
+    ``plant.indices[e]``), the neighbour's position and velocity as follower i has received it;
+    ``agents``: the followers whose derivatives and signals are wanted (every follower, except in
+    a multirate solve, which evaluates the followers it steps: there the other followers' entries
+    of ``x``, ``v`` and ``xdot`` are only valid where they are someone's neighbour).
 
     A kernel reads its neighbours through ``x_nb``/``v_nb`` and the leader through ``lead``, so
     that a network (delay, loss, event-triggered messages) can sit between the agents; in a
-    continuous run they are exact copies.
+    continuous run they are exact copies. It loops over ``agents`` (``for k in range(agents.size):
+    i = agents[k]``); one that loops over every follower gives the same results, but a multirate
+    solve then pays for every follower at every evaluation.
     """
 
     x: np.ndarray
@@ -69,6 +76,7 @@ class Env(NamedTuple):
     nussbaum: Any
     x_nb: np.ndarray
     v_nb: np.ndarray
+    agents: np.ndarray
 
 
 class Signal(NamedTuple):

@@ -31,6 +31,7 @@ KIND_TEXT = {
     "numbers": "list of numbers",
     "nussbaum": "Nussbaum function",
     "fuzzy": "table",
+    "bool": "true or false",
 }
 
 
@@ -45,6 +46,8 @@ def _value(value: object) -> str:
         return "none"
     if isinstance(value, np.ndarray):
         value = value.tolist()
+    if isinstance(value, bool):
+        return "`true`" if value else "`false`"
     if isinstance(value, str):
         return f'`"{value}"`'
     if isinstance(value, float):

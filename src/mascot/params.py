@@ -13,7 +13,7 @@ from typing import Any, NamedTuple
 
 __all__ = ["Param", "param", "params_of"]
 
-KINDS = ("number", "per_agent", "weights", "choice", "numbers", "nussbaum", "fuzzy", "integer")
+KINDS = ("number", "per_agent", "weights", "choice", "numbers", "nussbaum", "fuzzy", "integer", "bool")
 
 
 class Param(NamedTuple):

@@ -87,6 +87,11 @@ class Reader:
             self.fail(path, f"must be at most {INT64_MAX:,} (int64), got an integer of {len(str(value))} digits")
         return value
 
+    def boolean(self, value, path: str) -> bool:
+        if not isinstance(value, bool):
+            self.fail(path, f"expected true or false, got {kind_of(value)}")
+        return value
+
     def per_agent(self, value, path: str, n: int, **checks):
         """A number, or a list of n numbers; returns a float or a list."""
         if isinstance(value, list):
@@ -218,6 +223,8 @@ def read_fields(r: Reader, cls, raw: dict, path: str, n: int) -> tuple[dict, dic
             out[key] = r.integer(value, where, minimum=1 if meta.positive else (0 if meta.nonnegative else None))
         elif meta.kind == "choice":
             out[key] = r.choice(value, where, meta.options)
+        elif meta.kind == "bool":
+            out[key] = r.boolean(value, where)
         elif meta.kind == "numbers":
             out[key] = r.number_list(value, where, **checks)
         elif meta.kind == "weights":

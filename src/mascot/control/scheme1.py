@@ -290,6 +290,7 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
     nussbaum = env.nussbaum
     m, gains, centres, inv_var, theta, tau, mode, nuss_code, nuss_c, work, geometric, blocks = q
     x_nb = env.x_nb
+    agents = env.agents
     m1 = m + 1
     # Block offsets from the layout: kappa1, kappa2, W1, W2 (, alpha_f).
     k1 = yc[blocks[0] : blocks[0] + n]
@@ -302,7 +303,8 @@ def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
     failed_count = 0.0
     # prange is range unless compiled with parallel=True (scheme1_kernel_parallel): each agent
     # writes only its own entries and its own scratch rows, and the counts are reductions.
-    for i in prange(n):
+    for slot in prange(agents.size):
+        i = agents[slot]
         # Scratch rows are indexed (work[i, PHI, l] is phi_l), not sliced: a view per row costs
         # reference counting in every evaluation.
         rho1 = gains[0, i]

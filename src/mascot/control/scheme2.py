@@ -186,8 +186,10 @@ def scheme2_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
     nussbaum = env.nussbaum
     gains, centres, inv_var, nuss_code, nuss_c = q
     x_nb = env.x_nb
+    agents = env.agents
     write_sig = sig.shape[0] > 0
-    for i in range(n):
+    for slot in range(agents.size):
+        i = agents[slot]
         c1 = gains[0, i]
         c2 = gains[1, i]
         l2 = gains[2, i]

@@ -47,6 +47,7 @@ def pack_plant(problem: Problem) -> Plant:
         problem.leader.packed(),
         codes.astype(np.int64),
         act_params,
+        np.arange(problem.n, dtype=np.int64),
     )
 
 

@@ -9,13 +9,15 @@ folds the accepted ones into
   grid intervals is the extremum over every accepted step, whatever the output grid;
 - ``peak[r, i]``, ``peak_t[r, i]``: max |signal r| over the whole solve and when it occurred;
 - ``diag``: per agent, the smallest |denominator| of the exact alpha-dot equation seen and when,
-  its last value, and the size max(|x_i|, |v_i|) at two checkpoints (for escape detection);
+  its last value, the size max(|x_i|, |v_i|) at two checkpoints and their times (for escape
+  detection), and the time of its last accepted step (per agent, because a multirate solve
+  steps the agents at different times);
 - ``integrals``: per agent, the trapezoidal sums over the accepted steps of |dx|, dx^2, t |dx|
   and u^2 (IAE, ISE, ITAE, control energy), from the signals ``integrand_rows`` = (dx, u), with
   the previous step's values in ``previous``.
 
-``classify_failure`` names a stop for what happened. Layout of ``info``: checkpoint times
-(old, new), checkpoint spacing, failing agent, the evidence value.
+``classify_failure`` names a stop for what happened. Layout of ``info``: checkpoint spacing,
+failing agent, the evidence value.
 """
 
 from __future__ import annotations
@@ -40,15 +42,15 @@ D_MIN_T = 1  # when
 D_LAST = 2  # denominator at the last accepted step
 CP_OLD = 3  # max(|x_i|, |v_i|) at the older checkpoint
 CP_NEW = 4  # ... at the newer checkpoint
-DIAG_ROWS = 5
+CP_OLD_T = 5  # time of the older checkpoint
+CP_NEW_T = 6  # ... of the newer one
+T_LAST = 7  # time of the agent's last accepted step
+DIAG_ROWS = 8
 # info entries
-I_CP_OLD_T = 0
-I_CP_NEW_T = 1
-I_CP_SPACING = 2
-I_AGENT = 3
-I_EVIDENCE = 4
-I_T_PREVIOUS = 5  # time of the previous accepted step
-INFO_SIZE = 6
+I_CP_SPACING = 0
+I_AGENT = 1
+I_EVIDENCE = 2
+INFO_SIZE = 3
 # integrals rows
 IAE, ISE, ITAE, ENERGY = range(4)
 INTEGRAL_ROWS = 4
@@ -78,11 +80,19 @@ def record_step(t_new, y_new, slot, mon):
     alpha-dot denominator changed sign on a sloped actuator piece since the previous accepted
     step (the step crossed alpha' = infinity and must not be accepted).
     """
+    return record_agents(t_new, y_new, slot, mon, mon[1], mon[0].shape[1], True)
+
+
+@njit(cache=True, _nrt=False)  # type: ignore[call-overload]
+def record_agents(t_new, y_new, slot, mon, agents, count, every):
+    """``record_step`` for the agents ``agents[:count]`` alone (every agent when ``every``), whose
+    step ended at ``t_new`` (a multirate solve accepts a step for some agents at a time)."""
     sig, track, envelope, peak, peak_t, sing_row, diag, info, integrand_rows, integrals, previous = mon
     n = sig.shape[1]
     if sing_row >= 0:
         crossed = False
-        for i in range(n):
+        for k in range(count):
+            i = k if every else agents[k]
             d = sig[sing_row, i]
             prev = diag[D_LAST, i]
             # A denominator of exactly 1 is a flat actuator piece (no loop through the actuator).
@@ -93,7 +103,8 @@ def record_step(t_new, y_new, slot, mon):
                 crossed = True
         if crossed:
             return SINGULAR
-        for i in range(n):
+        for k in range(count):
+            i = k if every else agents[k]
             d = sig[sing_row, i]
             if abs(d) < diag[D_MIN, i]:
                 diag[D_MIN, i] = abs(d)
@@ -101,16 +112,18 @@ def record_step(t_new, y_new, slot, mon):
             diag[D_LAST, i] = d
     for r in range(track.size):
         row = track[r]
-        for i in range(n):
+        for k in range(count):
+            i = k if every else agents[k]
             a = abs(sig[row, i])
             if a > envelope[slot, r, i]:
                 envelope[slot, r, i] = a
             if a > peak[r, i]:
                 peak[r, i] = a
                 peak_t[r, i] = t_new
-    t_old = info[I_T_PREVIOUS]
-    half = 0.5 * (t_new - t_old)
-    for i in range(n):
+    for k in range(count):
+        i = k if every else agents[k]
+        t_old = diag[T_LAST, i]
+        half = 0.5 * (t_new - t_old)
         e_old = abs(previous[0, i])
         e_new = abs(sig[integrand_rows[0], i])
         u_old = previous[1, i]
@@ -121,11 +134,10 @@ def record_step(t_new, y_new, slot, mon):
         integrals[ENERGY, i] += half * (u_old * u_old + u_new * u_new)
         previous[0, i] = e_new
         previous[1, i] = u_new
-    info[I_T_PREVIOUS] = t_new
-    if t_new - info[I_CP_NEW_T] >= info[I_CP_SPACING]:
-        info[I_CP_OLD_T] = info[I_CP_NEW_T]
-        info[I_CP_NEW_T] = t_new
-        for i in range(n):
+        diag[T_LAST, i] = t_new
+        if t_new - diag[CP_NEW_T, i] >= info[I_CP_SPACING]:
+            diag[CP_OLD_T, i] = diag[CP_NEW_T, i]
+            diag[CP_NEW_T, i] = t_new
             diag[CP_OLD, i] = diag[CP_NEW, i]
             diag[CP_NEW, i] = size_of(y_new, n, i)
     return RUNNING
@@ -135,7 +147,9 @@ def record_step(t_new, y_new, slot, mon):
 def classify_failure(candidate, t, y, fy, mon):
     """The status of a solve that stopped as ``candidate`` (DIVERGED or STEP_TOO_SMALL) at t.
 
-    ``y``, ``fy``: the last accepted state and its derivative; the scratch signals hold the last
+    ``y``, ``fy``: the last accepted state and its derivative (of each agent at the time of its
+    last accepted step, ``diag[T_LAST]``, which is t unless the solve is multirate); the scratch
+    signals hold the last
     trial step. SINGULAR when an agent's alpha-dot denominator is near zero there; ESCAPED when
     an agent's size grew by ESCAPE_GROWTH since the older checkpoint and grows faster than
     exponentially; otherwise the candidate. Sets info[I_AGENT] and info[I_EVIDENCE].
@@ -159,17 +173,18 @@ def classify_failure(candidate, t, y, fy, mon):
             info[I_AGENT] = agent
             info[I_EVIDENCE] = value
             return SINGULAR
-    t_ref = info[I_CP_OLD_T]
     best = 0.0
     agent = -1
     for i in range(n):
         now = size_of(y, n, i)
         ref = max(diag[CP_OLD, i], 1e-300)
-        if not (now >= ESCAPE_GROWTH * ref) or t <= t_ref:
+        t_ref = diag[CP_OLD_T, i]
+        t_agent = diag[T_LAST, i]
+        if not (now >= ESCAPE_GROWTH * ref) or t_agent <= t_ref:
             continue
         norm2 = y[i] * y[i] + y[n + i] * y[n + i]
         rate = abs(y[i] * fy[i] + y[n + i] * fy[n + i]) / norm2
-        ratio = rate * (t - t_ref) / math.log(now / ref)
+        ratio = rate * (t_agent - t_ref) / math.log(now / ref)
         if ratio >= ESCAPE_ACCELERATION and ratio > best:
             best = ratio
             agent = i

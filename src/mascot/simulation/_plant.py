@@ -32,7 +32,7 @@ import numpy as np
 
 from .. import _compiled
 from ..interface import Env, Plant
-from . import _monitor, _sampled, _solver
+from . import _monitor, _multirate, _sampled, _solver
 from ._engine import PLANT_SIGNALS
 
 PLANT_NAMES = ("f", "g", "delta1", "delta2", "actuator")
@@ -56,6 +56,7 @@ _SOLVER_CONSTANTS = (
     "DENSE_DOP853",
 )
 
+_MULTIRATE_NAMES = ("DENSE_P", "MAX_LEVEL", "MR_DEEPEST", "MR_EVALUATIONS", "MR_LEVEL0", "QUANTILE")
 _SAMPLED_NAMES = ("STREAM_LOSS", "STREAM_V", "STREAM_X", "normal01", "quantise", "uniform01")
 
 _HEADER = """\
@@ -65,7 +66,8 @@ import numpy as np
 from numba import njit, prange
 from mascot._compiled import actuator_eval, actuator_eval_row, leader_eval
 from mascot.interface import Env, Plant
-from mascot.simulation._monitor import classify_failure, record_step
+from mascot.simulation._monitor import classify_failure, record_agents, record_step
+from mascot.simulation._multirate import {multirate}
 from mascot.simulation._solver import {constants}
 from mascot.simulation._sampled import STREAM_LOSS, STREAM_V, STREAM_X, normal01, quantise, uniform01
 from {kernel_module} import {kernel_name} as _kernel
@@ -120,13 +122,72 @@ def rhs(t, y, p, dy, sig, counters):
         dy[i] = xdot[i]
     counters[0] += 1.0
     write_sig = sig.shape[0] > 0
-    env = Env(x, v, xdot, gd, lead, nussbaum, x_nb, v_nb)
+    env = Env(x, v, xdot, gd, lead, nussbaum, x_nb, v_nb, plant.followers)
     controller_kernel(t, y[2 * n :], plant, env, q, dy[2 * n :], u, sig[N_PLANT_SIGNALS:], counters)
     for i in range(n):
         uf = UF_LINE
         dy[n + i] = a2[i] * uf + gd[i]
         if write_sig:
             # The rows of PLANT_SIGNALS, in its order; the controller's follow (sig[N_PLANT_SIGNALS:]).
+            sig[0, i] = x[i]
+            sig[1, i] = v[i]
+            sig[2, i] = xd
+            sig[3, i] = x[i] - xd
+            sig[4, i] = u[i]
+            sig[5, i] = uf
+
+
+# The right-hand side of the followers ``agents`` alone (a multirate solve): their derivatives
+# and signals, from their own states and, for ``needed`` (agents and whom they hear), x and v.
+@njit(cache=CACHE, _nrt=not LEAN)
+def rhs_subset(t, y, p, dy, sig, counters, agents, needed):
+    plant, q, work = p
+    act_breaks = plant.act_breaks
+    act_slopes = plant.act_slopes
+    act_offsets = plant.act_offsets
+    plant_actuator(t, act_breaks, act_slopes, act_offsets)
+    n = plant.n
+    a1 = plant.a1
+    a2 = plant.a2
+    x = y[0:n]
+    v = y[n : 2 * n]
+    fx = work[0, :n]
+    gx = work[1, :n]
+    d1x = work[2, :n]
+    d2x = work[3, :n]
+    xdot = work[4, :n]
+    gd = work[5, :n]
+    u = work[6, :n]
+    lead = work[7:10, :n]
+    x_nb = work[10, : plant.indices.size]
+    v_nb = work[11, : plant.indices.size]
+    fx[:] = plant_f(x, v)
+    gx[:] = plant_g(x, v)
+    d1x[:] = plant_delta1(t)
+    d2x[:] = plant_delta2(t)
+    xd, xd1, xd2 = leader_eval(t, plant.leader)
+    indptr = plant.indptr
+    indices = plant.indices
+    for i in agents:
+        lead[0, i] = xd
+        lead[1, i] = xd1
+        lead[2, i] = xd2
+        for e in range(indptr[i], indptr[i + 1]):
+            x_nb[e] = x[indices[e]]
+            v_nb[e] = v[indices[e]]
+    for i in needed:
+        xdot[i] = a1[i] * v[i] + fx[i] + d1x[i]
+        gd[i] = gx[i] + d2x[i]
+    for i in agents:
+        dy[i] = xdot[i]
+    counters[0] += 1.0
+    write_sig = sig.shape[0] > 0
+    env = Env(x, v, xdot, gd, lead, nussbaum, x_nb, v_nb, agents)
+    controller_kernel(t, y[2 * n :], plant, env, q, dy[2 * n :], u, sig[N_PLANT_SIGNALS:], counters)
+    for i in agents:
+        uf = UF_LINE
+        dy[n + i] = a2[i] * uf + gd[i]
+        if write_sig:
             sig[0, i] = x[i]
             sig[1, i] = v[i]
             sig[2, i] = xd
@@ -174,7 +235,7 @@ def rhs_held(t, y, p, dy, sig, counters):
     counters[0] += 1.0
     write_sig = sig.shape[0] > 0
     if y.size > 2 * n:
-        env = Env(S.xm, S.vm, S.zeros, S.zeros, S.lead, nussbaum, S.x_nb, S.v_nb)
+        env = Env(S.xm, S.vm, S.zeros, S.zeros, S.lead, nussbaum, S.x_nb, S.v_nb, plant.followers)
         tc = S.clock[0] if S.euler else t
         controller_kernel(tc, y[2 * n :], plant, env, q, dy[2 * n :], S.u_scratch, sig[N_PLANT_SIGNALS:], counters)
         if not S.euler:
@@ -281,6 +342,7 @@ class PlantKernels(NamedTuple):
     run_sampled: Callable
     derive_held: Callable
     lean: bool  # rhs compiled without reference counting (see _TEMPLATE)
+    advance_multirate: Callable
 
 
 _LOCK = threading.Lock()
@@ -312,6 +374,7 @@ def _solver_source() -> str:
         (_solver.initial_step, "initial_step", "rhs"),
         (_solver.advance, "advance", "rhs"),
         (_solver.advance, "advance_held", "rhs_held"),
+        (_multirate.advance_multirate, "advance_multirate", "rhs_subset"),
     ):
         node = ast.parse(textwrap.dedent(inspect.getsource(func))).body[0]
         assert isinstance(node, ast.FunctionDef) and node.args.args[0].arg == "rhs"
@@ -493,6 +556,12 @@ def _evaluate_elementwise(template: str, sources: Sequence[str | None]) -> tuple
             loop = (f"if n != {length}:\n        raise ValueError('agents.{name}: its constants have {length} "
                     f"values, not one per follower')\n    " + loop)  # fmt: skip
         template = template.replace(f"{out}[:] = {call}", loop)
+        # rhs_subset evaluates the plant of the followers it needs alone.
+        start = template.index("def rhs_subset(")
+        end = template.index("\n@njit", start)
+        every, some = f"for i in range(n):\n        {out}[i]", f"for i in needed:\n        {out}[i]"
+        part = template[start:end].replace(every, some)
+        template = template[:start] + part + template[end:]
     return template, extra
 
 
@@ -535,6 +604,8 @@ def _in_memory(
         "actuator_eval_row": _compiled.actuator_eval_row,
         "leader_eval": _compiled.leader_eval,
         "record_step": _monitor.record_step,
+        "record_agents": _monitor.record_agents,
+        **{name: getattr(_multirate, name) for name in _MULTIRATE_NAMES},
         "classify_failure": _monitor.classify_failure,
         "controller_kernel": _inlined(kernel),
         "Plant": Plant,
@@ -555,7 +626,8 @@ def _in_memory(
     names = ("rhs", "derive", "initial_step", "advance")
     rhs, derive, initial_step, advance = (namespace[k] for k in names)
     sampled = (namespace["run_sampled"], namespace["derive_held"])
-    return PlantKernels(rhs, derive, initial_step, advance, False, namespace["run_batch"], *sampled, False)
+    batch, multirate = namespace["run_batch"], namespace["advance_multirate"]
+    return PlantKernels(rhs, derive, initial_step, advance, False, batch, *sampled, False, multirate)
 
 
 def _on_disk(
@@ -591,6 +663,7 @@ def _on_disk(
         imports += f"\nfrom {place[0]} import {place[1]} as actuator_{k}"
     header = _HEADER.format(
         constants=", ".join(_SOLVER_CONSTANTS),
+        multirate=", ".join(_MULTIRATE_NAMES),
         kernel_module=location[0],
         kernel_name=location[1],
         nussbaum_imports=imports,
@@ -603,7 +676,8 @@ def _on_disk(
     digest = hashlib.sha256()
     digest.update(text.encode())
     # numba's cache does not see changes in imported code, so their sources enter the name.
-    modules = {_compiled, _monitor, _solver, _sampled, sys.modules[location[0]], *(sys.modules[m] for m, _ in places)}
+    modules = {_compiled, _monitor, _multirate, _solver, _sampled, sys.modules[location[0]]}
+    modules |= {sys.modules[m] for m, _ in places}
     modules |= {sys.modules[cls.__module__] for cls in nonlinear}
     modules.add(sys.modules["mascot.interface"])
     for module in sorted(modules, key=lambda m: m.__name__):
@@ -628,7 +702,7 @@ def _on_disk(
     # The module of a parallel kernel is written but compiled in memory (CACHE = False above).
     return PlantKernels(
         module.rhs, module.derive, module.initial_step, module.advance, inline, module.run_batch, module.run_sampled,
-        module.derive_held, lean,
+        module.derive_held, lean, module.advance_multirate,
     )  # fmt: skip
 
 

@@ -157,7 +157,7 @@ def run_sampled(y, fy, st, t1, k_stop, grid, out, p, tab, rtol, atol, max_steps,
         if last:
             t_next = t1
         measure_and_communicate(k, tk, y, plant, S)
-        env = Env(S.xm, S.vm, S.zeros, S.zeros, S.lead, nussbaum, S.x_nb, S.v_nb)  # noqa: F821
+        env = Env(S.xm, S.vm, S.zeros, S.zeros, S.lead, nussbaum, S.x_nb, S.v_nb, plant.followers)  # noqa: F821
         controller_kernel(tk, y[ps:], plant, env, q, S.dyc, S.u_raw, S.sigc, counters)  # noqa: F821
         for i in range(n):
             u = S.u_raw[i]

@@ -171,6 +171,11 @@ def simulate_batch(
     """
     start = time.perf_counter()
     solver, t0, t1 = check_call(problem, controller, solver, t0, t1)
+    if solver.multirate:
+        raise ValueError(
+            "solver.multirate: simulate_batch runs every run single-rate (one run per thread); the multirate scheme "
+            "is for single runs of large networks in simulate"
+        )
     if int(chunk_size) != chunk_size or chunk_size < 1:
         raise ValueError(f"chunk_size: expected a positive integer, got {chunk_size!r}")
     grid = _grid(float(t0), float(t1), saveat)

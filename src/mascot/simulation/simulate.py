@@ -13,23 +13,23 @@ from .._validation import MAX_OUTPUT_TIMES, choice, finite_scalar
 from ..control.base import Controller
 from ..params import param
 from ..problem.problem import Problem
-from . import _solver
+from . import _multirate, _solver
 from ._engine import initial_state, kernels_for, pack, signal_names, start_filters
 from ._monitor import (
     CP_NEW,
+    CP_NEW_T,
     CP_OLD,
+    CP_OLD_T,
     D_LAST,
     D_MIN,
     D_MIN_T,
     DIAG_ROWS,
     I_AGENT,
-    I_CP_NEW_T,
-    I_CP_OLD_T,
     I_CP_SPACING,
     I_EVIDENCE,
-    I_T_PREVIOUS,
     INFO_SIZE,
     INTEGRAL_ROWS,
+    T_LAST,
 )
 from ._solver import METHODS, STEP_CONTROLS
 from .implementation import Implementation, SampledData, pack_sampler
@@ -71,6 +71,13 @@ class SolverOptions:
     step_control : {"I", "PI"}
         The step-size control: SciPy's (``I``) or Hairer's stabilised PI control (``PI``, beta
         0.04, as DOPRI5), which rejects fewer steps where stability limits the step size.
+    multirate : bool
+        Step every follower with its own step size (RK45 only, continuous runs of ``simulate``):
+        a macro step for all, refined by halving for the followers whose own error norm exceeds
+        1 and for those that hear them, neighbours coupled through their dense output. For
+        large networks where a few followers at a time need short steps. ``steps`` then counts
+        macro steps; ``stats`` adds ``follower_evaluations``, ``refined_follower_steps`` and
+        ``deepest_level``.
     """
 
     method: str = param("RK45", "RK45 (Dormand-Prince 5(4)) or DOP853 (8(5,3))", kind="choice", options=METHODS)
@@ -85,6 +92,7 @@ class SolverOptions:
     )  # fmt: skip
     step_control: str = param("I", "step-size control: I (SciPy's) or PI (Hairer's stabilised)", kind="choice",
                               options=STEP_CONTROLS)  # fmt: skip
+    multirate: bool = param(False, "every follower with its own step size (RK45, large networks)", kind="bool")
 
     def __post_init__(self) -> None:
         choice("method", self.method, METHODS)
@@ -96,6 +104,12 @@ class SolverOptions:
             raise ValueError(f"max_steps: expected an integer in [0, 2^63 - 1], got {self.max_steps!r}")
         if int(self.parallel_agents) != self.parallel_agents or self.parallel_agents < 0:
             raise ValueError(f"parallel_agents: expected an integer >= 0, got {self.parallel_agents!r}")
+        if not isinstance(self.multirate, bool | np.bool_):
+            raise TypeError(f"multirate: expected True or False, got {self.multirate!r}")
+        if self.multirate and self.method != "RK45":
+            raise ValueError(f"multirate: the multirate scheme is built on RK45, not {self.method}; set method='RK45'")
+        if self.multirate and self.step_control != "I":
+            raise ValueError("multirate: the multirate scheme sets its own steps; leave step_control = 'I'")
 
 
 def _grid(t0: float, t1: float, saveat, max_output_times: int = MAX_OUTPUT_TIMES) -> np.ndarray:
@@ -185,6 +199,11 @@ def simulate(
     if not isinstance(implementation, Implementation):
         raise TypeError(f"implementation: expected an Implementation, got {type(implementation).__name__}")
     implementation.check(problem, t0, t1)
+    if solver.multirate and implementation.sampled:
+        raise ValueError(
+            "solver.multirate: a digital controller (implementation.sample_period > 0) restarts every follower at "
+            "each sample; use the single-rate solver (multirate=False)"
+        )
     controller = controller.for_sample_period(implementation.sample_period)
     sampled = implementation.sampled
     grid = _grid(t0, t1, saveat, max_output_times)
@@ -223,7 +242,14 @@ def simulate(
         kernels.run_sampled(*held)
     else:
         # A zero-length call compiles the solver for this plant, so the compile time is reported apart.
-        kernels.advance(run.y, run.fy, run.st, t0, t0, *args)
+        step = kernels.advance
+        if solver.multirate:
+            multirate = multirate_arrays(problem, controller, run.y.size)
+
+            def step(*call):
+                kernels.advance_multirate(*call, multirate)
+
+        step(run.y, run.fy, run.st, t0, t0, *args)
     run.st[_solver.ST_STATUS] = _solver.RUNNING
     compile_time = time.perf_counter() - start
 
@@ -247,7 +273,7 @@ def simulate(
         pauses = np.linspace(t0, t1, 51)[1:] if progress else np.array([t1])
         bar = _progress_bar(t1 - t0, problem, controller) if progress else None
         for t_pause in pauses:
-            kernels.advance(run.y, run.fy, run.st, t1, t_pause, *args)
+            step(run.y, run.fy, run.st, t1, t_pause, *args)
             if bar is not None:
                 bar.update(min(run.st[_solver.ST_T], t1) - t0 - bar.n)
             if run.st[_solver.ST_STATUS] != _solver.RUNNING:
@@ -257,6 +283,11 @@ def simulate(
     solve_time = time.perf_counter() - start
 
     done = finish_run(kernels, controller, problem, grid, run, solver)
+    if solver.multirate and not sampled:
+        done.stats["refined_follower_steps"] = done.stats["rejected_steps"]
+        done.stats["rejected_steps"] = 0  # macro steps are never rejected; follower steps are refined
+        done.stats["follower_evaluations"] = int(multirate[4][_multirate.MR_EVALUATIONS])
+        done.stats["deepest_level"] = int(multirate[4][_multirate.MR_DEEPEST])
     record = None
     if sampler is not None:
         record = sampled_record(sampler, problem, done)
@@ -376,9 +407,29 @@ def verify_result(
     return replace(result, verification=verification, message=message)
 
 
+def multirate_arrays(problem: Problem, controller: Controller, size: int) -> tuple:
+    """``advance_multirate``'s (own_ptr, own_idx, child_ptr, child, stats): each follower's state
+    indices (x, v and its controller states) and the followers that hear it, in CSR form."""
+    n = problem.n
+    labels = [controller.layout(n).label(j, n) for j in range(size - 2 * n)] if size > 2 * n else []
+    owner = np.concatenate([np.arange(n), np.arange(n), [label[0] for label in labels if label is not None]])
+    if owner.size != size:
+        raise ValueError(f"controller: {controller.name}'s layout does not cover its {size - 2 * n} states")
+    own_idx = np.argsort(owner, kind="stable").astype(np.int64)
+    own_ptr = np.concatenate([[0], np.cumsum(np.bincount(owner.astype(np.int64), minlength=n))]).astype(np.int64)
+    indptr, indices = problem.graph.csr[0], problem.graph.csr[1]
+    hearer = np.repeat(np.arange(n), np.diff(indptr))
+    order = np.argsort(indices, kind="stable")
+    child = hearer[order].astype(np.int64)
+    child_ptr = np.concatenate([[0], np.cumsum(np.bincount(indices, minlength=n))]).astype(np.int64)
+    return own_ptr, own_idx, child_ptr, child, np.zeros(_multirate.MR_STATS)
+
+
 def _kernel_for(controller: Controller, n: int, solver: SolverOptions):
     """The controller's parallel kernel for a large network on several threads, else its kernel."""
     parallel = getattr(type(controller), "parallel_kernel", None)
+    if solver.multirate:
+        return type(controller).kernel  # the followers stepped at a time are few
     if parallel is not None and 0 < solver.parallel_agents <= n and numba.get_num_threads() > 1:
         return parallel
     return type(controller).kernel
@@ -425,11 +476,10 @@ def start_run(
     size = np.maximum(np.abs(y[:n]), np.abs(y[n : 2 * n]))
     diag[CP_OLD] = size
     diag[CP_NEW] = size
+    diag[[CP_OLD_T, CP_NEW_T, T_LAST]] = t0
     info = np.zeros(INFO_SIZE)
-    info[[I_CP_OLD_T, I_CP_NEW_T]] = t0
     info[I_CP_SPACING] = (t1 - t0) / 1000.0
     info[I_AGENT] = -1
-    info[I_T_PREVIOUS] = t0
     integrand_rows = np.array([names.index("dx"), names.index("u")], dtype=np.int64)
     previous = np.ascontiguousarray(sig[integrand_rows])
     integrals = np.zeros((INTEGRAL_ROWS, n))

@@ -1,0 +1,151 @@
+"""The multirate solver (``SolverOptions(multirate=True)``): accuracy, work, monitor, failures, errors."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import mascot
+from mascot.cases.paper import case1_delta1, case1_delta2, case1_f, case1_g
+from mascot.scenario import BUILTIN, ScenarioError, loads_scenario, shipped_text
+
+from .test_trust import _linear, _open_loop, _singular_problem, _square
+
+MULTIRATE = mascot.SolverOptions(multirate=True)
+
+
+def network(n: int, graph: mascot.Graph) -> mascot.Problem:
+    rng = np.random.default_rng(n)
+    agents = mascot.Agents(
+        x0=rng.uniform(0.0, 0.4, n), v0=0.0, a1=1.5, a2=2.0,
+        f=case1_f, g=case1_g, delta1=case1_delta1, delta2=case1_delta2,
+    )  # fmt: skip
+    return replace(mascot.case1(), agents=agents, graph=graph, name=f"net{n}")
+
+
+def _errors(result, reference):
+    """Largest error of the followers' positions at t1."""
+    return np.abs(result.x[-1] - reference.x[-1]).max()
+
+
+@pytest.fixture(scope="module")
+def tree():
+    """40 followers on a random tree over 2 s: multirate and single-rate at rtol 1e-6, and a reference."""
+    problem, controller = network(40, mascot.Graph.random_tree(40, seed=0)), mascot.paper_controller()
+    run = {"t1": 2.0, "saveat": 0.05}
+    single = mascot.simulate(problem, controller, solver=mascot.SolverOptions(parallel_agents=0), **run)
+    multi = mascot.simulate(problem, controller, solver=MULTIRATE, **run)
+    tight = mascot.SolverOptions(rtol=1e-10, atol=1e-13, parallel_agents=0)
+    reference = mascot.simulate(problem, controller, solver=tight, **run)
+    return single, multi, reference
+
+
+def test_multirate_is_as_accurate_as_single_rate_with_fewer_evaluations(tree):
+    single, multi, reference = tree
+    assert single.success and multi.success and reference.success
+    # Each follower's own error is controlled (the single-rate norm averages over 40 followers).
+    assert _errors(multi, reference) <= _errors(single, reference)
+    assert _errors(multi, reference) < 1e-4
+    single_evaluations = single.stats["nfev"] * 40
+    assert multi.stats["follower_evaluations"] < 0.6 * single_evaluations
+    assert multi.stats["steps"] < 0.3 * single.stats["steps"]  # macro steps
+    assert multi.stats["deepest_level"] >= 3 and multi.stats["refined_follower_steps"] > 0
+    assert multi.stats["rejected_steps"] == 0
+
+
+def test_multirate_output_grid_is_complete_and_as_close_to_the_reference(tree):
+    single, multi, reference = tree
+    np.testing.assert_array_equal(multi.t, reference.t)
+    assert np.all(np.isfinite(multi.states))
+    # Over the grid (the fast start included): 5.4e-3 against single-rate's 2.3e-2 when written.
+    assert np.abs(multi.x - reference.x).max() <= np.abs(single.x - reference.x).max()
+
+
+def _relative(values, reference_values):
+    return np.max(np.abs(values / reference_values - 1.0))
+
+
+def test_multirate_extrema_are_taken_over_every_follower_step(tree):
+    single, multi, reference = tree
+    for name in ("u", "dx"):
+        peak = multi.extrema.peak[name]
+        assert np.all(peak >= np.abs(getattr(multi, name)).max(axis=0) - 1e-12)  # bounds the grid
+        assert np.all(multi.extrema.envelope[name] >= np.abs(getattr(multi, name)))
+        # Within a few per cent of the reference's peak over its (much shorter) steps.
+        assert _relative(peak, reference.extrema.peak[name]) < 0.05
+    for key in ("iae", "ise", "control_energy"):
+        exact = reference.extrema.integrals[key]
+        error = _relative(multi.extrema.integrals[key], exact)
+        assert error < 1e-2 and error <= _relative(single.extrema.integrals[key], exact), key
+
+
+def test_multirate_on_a_graph_with_cycles_and_several_neighbours():
+    problem = network(24, mascot.Graph.random_digraph(24, seed=2))
+    controller = mascot.paper_controller()
+    multi = mascot.simulate(problem, controller, t1=0.5, solver=MULTIRATE)
+    reference = mascot.simulate(problem, controller, t1=0.5, solver=mascot.SolverOptions(rtol=1e-10, atol=1e-13))
+    assert multi.success and _errors(multi, reference) < 1e-4
+
+
+def test_multirate_case1_and_scheme2_agree_with_single_rate():
+    problem = mascot.case1()
+    for controller, t1 in ((mascot.paper_controller(), 30.0), (mascot.paper_controller("filtered"), 30.0),
+                           (mascot.Scheme2.published(), 0.05)):  # fmt: skip
+        single = mascot.simulate(problem, controller, t1=t1, solver=mascot.SolverOptions(rtol=1e-9, atol=1e-12))
+        multi = mascot.simulate(problem, controller, t1=t1, solver=MULTIRATE)
+        assert multi.success, multi.message
+        assert np.abs(multi.x[-1] - single.x[-1]).max() < 1e-4, controller.name
+
+
+def test_multirate_pauses_for_a_progress_bar_without_changing_the_steps():
+    problem, controller = network(12, mascot.Graph.random_tree(12, seed=1)), mascot.paper_controller()
+    plain = mascot.simulate(problem, controller, t1=1.0, solver=MULTIRATE)
+    paused = mascot.simulate(problem, controller, t1=1.0, solver=MULTIRATE, progress=True)
+    np.testing.assert_array_equal(plain.states, paused.states)
+    assert plain.stats["follower_evaluations"] == paused.stats["follower_evaluations"]
+
+
+def test_a_kernel_that_loops_over_every_follower_gives_the_same_multirate_run():
+    """The open-loop test controller ignores env.agents; only the followers stepped are read."""
+    r = _open_loop([1.0, 0.5], _square, multirate=True)
+    assert r.status == "escaped", r.message
+    assert r.stats["failing_agent"] == 1 and "follower 1 escaped in finite time" in r.message
+    assert abs(r.stats["t_final"] - 1.0) < 1e-3
+
+
+def test_multirate_names_divergence_escape_and_singularity():
+    r = _open_loop([1.0, 0.5], _linear, t1=20.0, max_abs_state=1e6, multirate=True)
+    assert r.status == "diverged" and r.stats["failing_agent"] == 1, r.message
+    problem = mascot.case1(a1=1.5 * np.array([1.0, 1.0, -1.0, 1.0]))
+    r = mascot.simulate(problem, mascot.paper_controller(), t1=30.0, solver=MULTIRATE)
+    assert r.status == "escaped" and r.stats["failing_agent"] == 3, r.message
+    assert 1.75 < r.stats["t_final"] < 1.85
+    assert np.all(np.isfinite(r.states))
+    problem, controller = _singular_problem()
+    r = mascot.simulate(problem, controller, t1=5.0, solver=MULTIRATE)
+    assert r.status == "singular" and r.stats["failing_agent"] == 1, r.message
+    assert abs(r.stats["t_final"] - 0.01063) < 2e-3
+
+
+def test_multirate_refuses_what_it_does_not_do():
+    with pytest.raises(ValueError, match="multirate: the multirate scheme is built on RK45, not DOP853"):
+        mascot.SolverOptions(multirate=True, method="DOP853")
+    with pytest.raises(ValueError, match="multirate: .*leave step_control = 'I'"):
+        mascot.SolverOptions(multirate=True, step_control="PI")
+    with pytest.raises(TypeError, match="multirate: expected True or False"):
+        mascot.SolverOptions(multirate=1)
+    digital = mascot.Implementation(sample_period=1e-3)
+    with pytest.raises(ValueError, match="solver.multirate: a digital controller"):
+        mascot.simulate(mascot.case1(), mascot.paper_controller("filtered"), t1=1.0, solver=MULTIRATE,
+                        implementation=digital)  # fmt: skip
+    with pytest.raises(ValueError, match="solver.multirate: simulate_batch runs every run single-rate"):
+        mascot.simulate_batch(mascot.case1(), mascot.paper_controller(), [{}], t1=1.0, solver=MULTIRATE)
+
+
+def test_scenario_files_read_multirate():
+    text = shipped_text("case1", BUILTIN, "scenario").replace("[solver]\n", "[solver]\nmultirate = {value}\n")
+    assert loads_scenario(text.format(value="true")).solver.multirate is True
+    with pytest.raises(ScenarioError, match=r"solver.multirate: expected true or false, got"):
+        loads_scenario(text.format(value="1"))
