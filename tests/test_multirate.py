@@ -10,6 +10,8 @@ import pytest
 import mascot
 from mascot.cases.paper import case1_delta1, case1_delta2, case1_f, case1_g
 from mascot.scenario import BUILTIN, ScenarioError, loads_scenario, shipped_text
+from mascot.simulation._engine import initial_state, kernels_for, pack, signal_names
+from mascot.simulation.simulate import multirate_arrays
 
 from .test_trust import _linear, _open_loop, _singular_problem, _square
 
@@ -151,3 +153,34 @@ def test_scenario_files_read_multirate():
     assert loads_scenario(text.format(value="true")).solver.multirate is True
     with pytest.raises(ScenarioError, match=r"solver.multirate: expected true or false, got"):
         loads_scenario(text.format(value="1"))
+
+
+@pytest.mark.parametrize(
+    "controller", [mascot.paper_controller(), mascot.paper_controller("filtered"), mascot.Scheme2()],
+    ids=["scheme1-exact", "scheme1-filtered", "scheme2"],
+)  # fmt: skip
+def test_the_subset_right_hand_side_is_the_full_one_on_its_followers(controller):
+    problem = network(30, mascot.Graph.random_digraph(30, seed=4))
+    kernels = kernels_for(problem, controller)
+    p = pack(problem, controller)
+    rng = np.random.default_rng(0)
+    y0 = initial_state(problem, controller)
+    names = signal_names(controller)
+    own_ptr, own_idx = multirate_arrays(problem, controller, y0.size)[:2]
+    indptr, indices = problem.graph.csr[0], problem.graph.csr[1]
+    for _ in range(5):
+        y = y0 + rng.normal(0.0, 0.3, y0.size)
+        full, full_sig = np.zeros_like(y), np.zeros((len(names), 30))
+        kernels.rhs(0.4, y, p, full, full_sig, np.zeros(3))
+        agents = np.sort(rng.choice(30, size=7, replace=False)).astype(np.int64)
+        heard = np.unique(np.concatenate([agents, *(indices[indptr[i] : indptr[i + 1]] for i in agents)]))
+        needed = np.concatenate([agents, np.setdiff1d(heard, agents)]).astype(np.int64)
+        part, part_sig = np.full_like(y, np.nan), np.full((len(names), 30), np.nan)
+        garbled = y.copy()  # states of followers that are neither stepped nor heard must not matter
+        others = np.setdiff1d(np.arange(30), heard)
+        for i in others:
+            garbled[own_idx[own_ptr[i] : own_ptr[i + 1]]] = 1e3
+        kernels.rhs_subset(0.4, garbled, p, part, part_sig, np.zeros(3), agents, needed)
+        mine = np.concatenate([own_idx[own_ptr[i] : own_ptr[i + 1]] for i in agents])
+        np.testing.assert_array_equal(part[mine], full[mine])
+        np.testing.assert_array_equal(part_sig[:, agents], full_sig[:, agents])

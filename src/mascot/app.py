@@ -171,6 +171,7 @@ def run_scenario(
         "solver": {
             "method": scenario.solver.method,
             "step_control": scenario.solver.step_control,
+            "multirate": scenario.solver.multirate,
             "rtol": scenario.solver.rtol,
             "atol": scenario.solver.atol,
         },

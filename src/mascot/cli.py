@@ -148,6 +148,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--step-control", choices=("I", "PI"), default=None,
         help="step-size control: I (SciPy's, the default) or PI (Hairer's stabilised)",
     )  # fmt: skip
+    common.add_argument(
+        "--multirate", action="store_true", default=None,
+        help="every follower with its own step size (RK45; for large networks)",
+    )  # fmt: skip
     common.add_argument("--rtol", type=_positive_float, default=None, help="relative tolerance (1e-6)")
     common.add_argument("--atol", type=_positive_float, default=None, help="absolute tolerance (1e-9)")
     common.add_argument("--no-progress", action="store_true", help="hide the progress bar")
@@ -466,6 +470,7 @@ def _capped_solver(args, max_steps: int) -> SolverOptions:
     return SolverOptions(
         method=args.method or defaults.method,
         step_control=args.step_control or defaults.step_control,
+        multirate=bool(args.multirate),
         rtol=args.rtol or defaults.rtol,
         atol=args.atol or defaults.atol,
         max_steps=max_steps,
@@ -473,7 +478,9 @@ def _capped_solver(args, max_steps: int) -> SolverOptions:
 
 
 def _dispatch(args, parser) -> int:
-    solver_opts = dict(method=args.method, step_control=args.step_control, rtol=args.rtol, atol=args.atol)
+    solver_opts = dict(
+        method=args.method, step_control=args.step_control, multirate=args.multirate, rtol=args.rtol, atol=args.atol
+    )
     overrides = dict(controller__alpha_dot=args.alpha_dot, **{f"solver__{k}": v for k, v in solver_opts.items()})
     progress = not args.no_progress
     if args.command == "compare":

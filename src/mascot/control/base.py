@@ -20,6 +20,10 @@ kernel::
   follower i has received it, for e in ``plant.indptr[i] : plant.indptr[i + 1]``) and
   ``env.nussbaum(code, c, k)``. Reading neighbours and the leader only through these lets
   ``simulate(..., implementation=...)`` put a sampled network between the agents.
+  ``env.agents``: the followers to compute (``for k in range(env.agents.size): i =
+  env.agents[k]``); every follower except in a multirate solve, which evaluates those it steps.
+  Follower i's derivatives may depend only on its own states and what ``env`` gives of whom it
+  hears.
 - ``q``: the tuple returned by ``pack``; ``u``: write every agent's commanded input here.
 - ``sig``: shape (len(signals), n) or (0, 0); when it has rows, write every signal (row numbers
   from ``signal_rows``, never typed by hand).

@@ -272,7 +272,7 @@ class Scheme1(Controller, key="scheme1", label="Scheme 1 (this paper)"):
 
 @njit(cache=True)
 def scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
-    """Scheme 1, eq. (12)-(42), for every agent (see ``control/base.py`` for the signature)."""
+    """Scheme 1, eq. (12)-(42), for the agents ``env.agents`` (see ``control/base.py`` for the signature)."""
     n = plant.n
     indptr = plant.indptr
     indices = plant.indices

@@ -175,7 +175,7 @@ def _rbf_norm2(s_sum, s_sq, count, centres, inv_var):
 
 @njit(cache=True)
 def scheme2_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
-    """Reconstructed Scheme 2 for every agent (see ``control/base.py`` for the signature)."""
+    """Reconstructed Scheme 2 for the agents ``env.agents`` (see ``control/base.py`` for the signature)."""
     n = plant.n
     indptr = plant.indptr
     weights = plant.weights

@@ -97,6 +97,7 @@ def advance_multirate(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, a
     heard = np.full(n, -1, dtype=np.int64)
     needed = np.empty(n, dtype=np.int64)
     accepted = np.empty(n, dtype=np.int64)
+    states = np.empty(size, dtype=np.int64)
     gi = np.full(n, int(st[ST_GRID]), dtype=np.int64)
     dense_t = np.zeros(n)
     dense_h = np.ones(n)
@@ -152,24 +153,32 @@ def advance_multirate(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, a
                         heard[j] = stamp
                         needed[nn] = j
                         nn += 1
-            for i in range(m):
-                f = act[level, i]
-                for q in range(own_ptr[f], own_ptr[f + 1]):
-                    idx = own_idx[q]
-                    k[0, idx] = fy[idx]
-            for s in range(1, 7):
+            # The states of the stepped followers (at the top level every state, in order).
+            ns = 0
+            if m == n:
+                for idx in range(size):
+                    states[idx] = idx
+                ns = size
+            else:
                 for i in range(m):
                     f = act[level, i]
                     for q in range(own_ptr[f], own_ptr[f + 1]):
-                        idx = own_idx[q]
-                        acc = 0.0
-                        if s < 6:
-                            for j in range(s):
-                                acc += a[s, j] * k[j, idx]
-                        else:
-                            for j in range(6):
-                                acc += b[j] * k[j, idx]
-                        stage[idx] = y[idx] + hh * acc
+                        states[ns] = own_idx[q]
+                        ns += 1
+            for r in range(ns):
+                idx = states[r]
+                k[0, idx] = fy[idx]
+            for s in range(1, 7):
+                for r in range(ns):
+                    idx = states[r]
+                    acc = 0.0
+                    if s < 6:
+                        for j in range(s):
+                            acc += a[s, j] * k[j, idx]
+                    else:
+                        for j in range(6):
+                            acc += b[j] * k[j, idx]
+                    stage[idx] = y[idx] + hh * acc
                 ts = t0 + c[s] * hh if s < 6 else t_new
                 for i in range(m, nn):
                     j = needed[i]

@@ -343,6 +343,7 @@ class PlantKernels(NamedTuple):
     derive_held: Callable
     lean: bool  # rhs compiled without reference counting (see _TEMPLATE)
     advance_multirate: Callable
+    rhs_subset: Callable
 
 
 _LOCK = threading.Lock()
@@ -626,8 +627,8 @@ def _in_memory(
     names = ("rhs", "derive", "initial_step", "advance")
     rhs, derive, initial_step, advance = (namespace[k] for k in names)
     sampled = (namespace["run_sampled"], namespace["derive_held"])
-    batch, multirate = namespace["run_batch"], namespace["advance_multirate"]
-    return PlantKernels(rhs, derive, initial_step, advance, False, batch, *sampled, False, multirate)
+    batch, multirate = namespace["run_batch"], (namespace["advance_multirate"], namespace["rhs_subset"])
+    return PlantKernels(rhs, derive, initial_step, advance, False, batch, *sampled, False, *multirate)
 
 
 def _on_disk(
@@ -702,7 +703,7 @@ def _on_disk(
     # The module of a parallel kernel is written but compiled in memory (CACHE = False above).
     return PlantKernels(
         module.rhs, module.derive, module.initial_step, module.advance, inline, module.run_batch, module.run_sampled,
-        module.derive_held, lean, module.advance_multirate,
+        module.derive_held, lean, module.advance_multirate, module.rhs_subset,
     )  # fmt: skip
 
 
