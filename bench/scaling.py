@@ -65,7 +65,7 @@ def main() -> None:
     runs = [] if args.only_multirate else [(n, None) for n in sizes]
     runs += [(args.serial, serial)] if args.serial and not args.only_multirate else []
     runs += [(n, multirate) for n in sizes] if args.multirate or args.only_multirate else []
-    rows, walls, finals, notes = [], {}, {}, []
+    rows, multirate_rows, walls, finals, notes = [], [], {}, {}, []
     for n, options in runs:
         start = time.perf_counter()
         r = mascot.simulate(problem_of(n), controller, t1=args.t1, saveat=0.1, solver=options)
@@ -76,6 +76,7 @@ def main() -> None:
             kind = "multirate"
             per = r.stats["solve_time_s"] / r.stats["follower_evaluations"] * 1e6
             steps = f"{r.stats['steps']} macro, deepest level {r.stats['deepest_level']}"
+            multirate_rows.append((n, wall))
             if n in walls:
                 dx = np.abs(r.x[-1] - finals[n]).max()
                 notes.append(f"{n} followers: multirate {walls[n] / wall:.2f} x faster; max |x_multirate - x| {dx:.1e}")
@@ -87,11 +88,12 @@ def main() -> None:
                 rows.append((n, wall))
                 walls[n], finals[n] = wall, r.x[-1]
         print(f"| {n} | {kind} | {r.status} | {steps} | {wall:.2f} | {per:.3f} | {err:.3g} |", flush=True)
-    if len(rows) > 1:
-        ns, times = np.array(rows).T
-        slope = np.polyfit(np.log(ns), np.log(times), 1)[0]
-        print()
-        print(f"fitted exponent of wall time against n (single-rate): {slope:.2f}")
+    print()
+    for label, fitted in (("single-rate", rows), ("multirate", multirate_rows)):
+        if len(fitted) > 1:
+            ns, times = np.array(fitted).T
+            slope = np.polyfit(np.log(ns), np.log(times), 1)[0]
+            print(f"fitted exponent of wall time against n ({label}): {slope:.2f}")
     for line in notes:
         print(line)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024

@@ -6,6 +6,8 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import mascot
 from mascot.cases.paper import case1_delta1, case1_delta2, case1_f, case1_g
@@ -184,3 +186,19 @@ def test_the_subset_right_hand_side_is_the_full_one_on_its_followers(controller)
         mine = np.concatenate([own_idx[own_ptr[i] : own_ptr[i + 1]] for i in agents])
         np.testing.assert_array_equal(part[mine], full[mine])
         np.testing.assert_array_equal(part_sig[:, agents], full_sig[:, agents])
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.integers(2, 12), st.integers(0, 10_000), st.integers(0, 12))
+def test_multirate_follows_the_reference_on_random_graphs(n, seed, extra):
+    """Any digraph with a spanning tree: the multirate run is as close to a tight reference as
+    the single-rate run at the same tolerance (up to a factor 3 and 1e-7)."""
+    extra = min(extra, n * (n - 1) - (n - 1))
+    problem = network(n, mascot.Graph.random_digraph(n, extra_edges=extra, seed=seed))
+    controller = mascot.paper_controller()
+    multi = mascot.simulate(problem, controller, t1=1.0, solver=MULTIRATE)
+    single = mascot.simulate(problem, controller, t1=1.0)
+    reference = mascot.simulate(problem, controller, t1=1.0, solver=mascot.SolverOptions(rtol=1e-10, atol=1e-13))
+    assert multi.status == single.status == reference.status
+    if reference.success:
+        assert _errors(multi, reference) <= 3.0 * _errors(single, reference) + 1e-7

@@ -80,6 +80,7 @@ def record_step(t_new, y_new, slot, mon):
     alpha-dot denominator changed sign on a sloped actuator piece since the previous accepted
     step (the step crossed alpha' = infinity and must not be accepted).
     """
+    # ``agents`` is not read when ``every``: any int64 array will do (none is allocated here).
     return record_agents(t_new, y_new, slot, mon, mon[1], mon[0].shape[1], True)
 
 
@@ -149,8 +150,7 @@ def classify_failure(candidate, t, y, fy, mon):
 
     ``y``, ``fy``: the last accepted state and its derivative (of each agent at the time of its
     last accepted step, ``diag[T_LAST]``, which is t unless the solve is multirate); the scratch
-    signals hold the last
-    trial step. SINGULAR when an agent's alpha-dot denominator is near zero there; ESCAPED when
+    signals hold the last trial step. SINGULAR when an agent's alpha-dot denominator is near zero there; ESCAPED when
     an agent's size grew by ESCAPE_GROWTH since the older checkpoint and grows faster than
     exponentially; otherwise the candidate. Sets info[I_AGENT] and info[I_EVIDENCE].
     """

@@ -40,8 +40,8 @@ from ._monitor import (  # noqa: F401  (read by the generated module)
 # Layout of the solver state array (as _solver's).
 ST_T, ST_H, ST_GRID, ST_STATUS, ST_STEPS, ST_REJECTED = range(6)
 # Layout of the multirate statistics array.
-MR_EVALUATIONS, MR_DEEPEST, MR_LEVEL0 = range(3)
-MR_STATS = 3
+MR_EVALUATIONS, MR_DEEPEST = range(2)
+MR_STATS = 2
 # The top level's error quantile that the macro step aims at 1, and the deepest halving.
 QUANTILE = 0.7
 MAX_LEVEL = 40
@@ -67,7 +67,7 @@ def advance_multirate(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, a
     Arguments as ``_solver.advance`` (``tab``: the RK45 ``Tableau``), and ``mr`` = (own_ptr,
     own_idx, child_ptr, child, stats): follower a's state indices ``own_idx[own_ptr[a]:own_ptr[a
     + 1]]``; the followers that hear a, ``child[child_ptr[a]:child_ptr[a + 1]]``; ``stats``
-    (``MR_*``) accumulates follower evaluations, the deepest level and the level-0 evaluations.
+    (``MR_*``) accumulates the follower evaluations and the deepest level reached.
     ``st[ST_STEPS]`` counts macro steps, ``st[ST_REJECTED]`` follower steps that were refined.
     """
     own_ptr, own_idx, child_ptr, child, stats = mr
@@ -194,8 +194,6 @@ def advance_multirate(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, a
                     stage[n + j] = vj
                 rhs(ts, stage, p, k[s], sig if s == 6 else empty_sig, counters, act[level, :m], needed[:nn])
             stats[MR_EVALUATIONS] += 6.0 * m
-            if level == 0:
-                stats[MR_LEVEL0] += 6.0 * m
             if level > stats[MR_DEEPEST]:
                 stats[MR_DEEPEST] = level
             for i in range(m):

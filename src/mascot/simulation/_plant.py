@@ -56,7 +56,7 @@ _SOLVER_CONSTANTS = (
     "DENSE_DOP853",
 )
 
-_MULTIRATE_NAMES = ("DENSE_P", "MAX_LEVEL", "MR_DEEPEST", "MR_EVALUATIONS", "MR_LEVEL0", "QUANTILE")
+_MULTIRATE_NAMES = ("DENSE_P", "MAX_LEVEL", "MR_DEEPEST", "MR_EVALUATIONS", "QUANTILE")
 _SAMPLED_NAMES = ("STREAM_LOSS", "STREAM_V", "STREAM_X", "normal01", "quantise", "uniform01")
 
 _HEADER = """\
@@ -540,30 +540,40 @@ def elementwise_source(source: str, name: str) -> tuple[str, tuple[int, ...]] | 
 
 def _evaluate_elementwise(template: str, sources: Sequence[str | None]) -> tuple[str, list[str]]:
     """The closed loop with each element-wise plant function called per follower (no allocation);
-    f and g always, delta1 and delta2 when they hold per-follower constants (else one call serves all)."""
+    f and g always, delta1 and delta2 when they hold per-follower constants (else one call serves
+    all). ``rhs_subset`` evaluates the plant of the followers it needs alone."""
     extra = []
     calls = {"f": ("fx", "x[i], v[i]"), "g": ("gx", "x[i], v[i]"), "delta1": ("d1x", "t"), "delta2": ("d2x", "t")}
     for name, source in zip(PLANT_NAMES, sources, strict=True):
         if name not in calls or source is None:
             continue
         found = elementwise_source(source, f"plant_{name}_at")
-        if found is None or (name.startswith("delta") and not found[1]):
+        if found is None:
             continue
         extra.append(found[0])
         out, arguments = calls[name]
         call = f"plant_{name}(x, v)" if name in ("f", "g") else f"plant_{name}(t)"
+        if name.startswith("delta") and not found[1]:
+            # The same value for every follower: one call, written where rhs_subset needs it
+            # (rhs fills the row with the array function's one call).
+            subset = f"{out}_all = plant_{name}_at(t, 0)\n    for i in needed:\n        {out}[i] = {out}_all"
+            template = _in_subset(template, f"{out}[:] = {call}", subset)
+            continue
         loop = f"for i in range(n):\n        {out}[i] = plant_{name}_at({arguments}, i)"
         for length in found[1]:  # what the array function's broadcasting would refuse
             loop = (f"if n != {length}:\n        raise ValueError('agents.{name}: its constants have {length} "
                     f"values, not one per follower')\n    " + loop)  # fmt: skip
         template = template.replace(f"{out}[:] = {call}", loop)
-        # rhs_subset evaluates the plant of the followers it needs alone.
-        start = template.index("def rhs_subset(")
-        end = template.index("\n@njit", start)
         every, some = f"for i in range(n):\n        {out}[i]", f"for i in needed:\n        {out}[i]"
-        part = template[start:end].replace(every, some)
-        template = template[:start] + part + template[end:]
+        template = _in_subset(template, every, some)
     return template, extra
+
+
+def _in_subset(template: str, old: str, new: str) -> str:
+    """The template with ``old`` replaced by ``new`` in the text of ``rhs_subset`` alone."""
+    start = template.index("def rhs_subset(")
+    end = template.index("\n@njit", start)
+    return template[:start] + template[start:end].replace(old, new) + template[end:]
 
 
 def _kernel_location(kernel: Callable) -> tuple[str, str] | None:

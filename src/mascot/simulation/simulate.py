@@ -283,7 +283,7 @@ def simulate(
     solve_time = time.perf_counter() - start
 
     done = finish_run(kernels, controller, problem, grid, run, solver)
-    if solver.multirate and not sampled:
+    if solver.multirate:
         done.stats["refined_follower_steps"] = done.stats["rejected_steps"]
         done.stats["rejected_steps"] = 0  # macro steps are never rejected; follower steps are refined
         done.stats["follower_evaluations"] = int(multirate[4][_multirate.MR_EVALUATIONS])
