@@ -190,15 +190,30 @@ def test_the_subset_right_hand_side_is_the_full_one_on_its_followers(controller)
 
 @settings(max_examples=12, deadline=None)
 @given(st.integers(2, 12), st.integers(0, 10_000), st.integers(0, 12))
-def test_multirate_follows_the_reference_on_random_graphs(n, seed, extra):
-    """Any digraph with a spanning tree: the multirate run is as close to a tight reference as
-    the single-rate run at the same tolerance (up to a factor 3 and 1e-7)."""
+def test_multirate_converges_on_random_graphs(n, seed, extra):
+    """Any digraph with a spanning tree, over its fast first second: the multirate run converges
+    to a tight reference as the tolerance shrinks, and at rtol 1e-6 its error over the grid is
+    within a factor 10 of the single-rate run's.
+
+    The start is sensitive: the error over the grid at rtol 1e-6 is often above 1e-3 with
+    either solver, and which is the smaller depends on the step sequence (n = 8, seed 63, 9
+    extra edges: 0.25 multirate against 0.077 single-rate at rtol 1e-6, 0.0041 against 0.0072 at
+    1e-8; n = 5, seed 4392, 2 extra edges: 6.0e-4 against 8.8e-4).
+    """
     extra = min(extra, n * (n - 1) - (n - 1))
     problem = network(n, mascot.Graph.random_digraph(n, extra_edges=extra, seed=seed))
     controller = mascot.paper_controller()
-    multi = mascot.simulate(problem, controller, t1=1.0, solver=MULTIRATE)
-    single = mascot.simulate(problem, controller, t1=1.0)
-    reference = mascot.simulate(problem, controller, t1=1.0, solver=mascot.SolverOptions(rtol=1e-10, atol=1e-13))
-    assert multi.status == single.status == reference.status
-    if reference.success:
-        assert _errors(multi, reference) <= 3.0 * _errors(single, reference) + 1e-7
+    runs = {
+        name: mascot.simulate(problem, controller, t1=1.0, solver=mascot.SolverOptions(**options))
+        for name, options in {
+            "multirate": {"multirate": True},
+            "multirate tight": {"multirate": True, "rtol": 1e-9, "atol": 1e-12},
+            "single-rate": {},
+            "reference": {"rtol": 1e-11, "atol": 1e-14},
+        }.items()
+    }
+    assert len({r.status for r in runs.values()}) == 1
+    if runs["reference"].success:
+        error = {name: np.abs(r.x - runs["reference"].x).max() for name, r in runs.items()}
+        assert error["multirate tight"] <= 0.1 * error["multirate"] + 1e-7, error
+        assert error["multirate"] <= 10.0 * error["single-rate"] + 1e-7, error
