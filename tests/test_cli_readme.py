@@ -90,6 +90,8 @@ def test_run_writes_every_artefact(tmp_path, capsys):
         (["run", "case1", "--t1", "-1", "--out", "x"], "expected a finite number > 0"),
         (["run", "case1", "--formats", "gif", "--out", "x"], "unknown figure format 'gif'"),
         (["reproduce"], "the following arguments are required: --out"),
+        (["reproduce", "--out", "x", "--multirate"], "--multirate: mascot reproduce runs the paper's solver"),
+        (["reproduce", "--out", "x", "--step-control", "PI"], "--step-control: mascot reproduce runs the paper's"),
     ],
 )
 def test_cli_rejects_bad_arguments(argv, message, capsys):

@@ -516,6 +516,9 @@ def _dispatch(args, parser) -> int:
         print(summary_markdown(report))
         print(f"wrote {args.out}")
         return 0 if report["status"] == "success" else 2
+    for flag, value in (("--multirate", args.multirate), ("--step-control", args.step_control)):
+        if value is not None:
+            parser.error(f"{flag}: mascot reproduce runs the paper's solver settings; use it with mascot run")
     done = reproduce(
         args.out,
         rtol=args.rtol,
