@@ -36,6 +36,7 @@ from ._monitor import (  # noqa: F401  (read by the generated module)
     classify_failure,
     record_agents,
 )
+from ._solver import hermite, smallest_step  # noqa: F401  (read by the generated module)
 
 # Layout of the solver state array (as _solver's).
 ST_T, ST_H, ST_GRID, ST_STATUS, ST_STEPS, ST_REJECTED = range(6)
@@ -91,7 +92,6 @@ def advance_multirate(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, a
     stage = np.empty(size)
     y_new = np.empty(size)
     err = np.empty(n)
-    errors0 = np.empty(n)
     refine = np.zeros(n, dtype=np.int64)
     mark = np.full(n, -1, dtype=np.int64)
     heard = np.full(n, -1, dtype=np.int64)
@@ -108,6 +108,7 @@ def advance_multirate(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, a
     h = st[ST_H]
     steps = int(st[ST_STEPS])
     refined = int(st[ST_REJECTED])
+    h_next = h
     status = RUNNING
     while True:
         if t >= t_end:
@@ -118,8 +119,7 @@ def advance_multirate(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, a
         if max_steps > 0 and steps >= max_steps:
             status = MAX_STEPS
             break
-        t_scale = max(abs(t), 1e-3 * abs(t_end))
-        min_step = 10.0 * abs(np.nextafter(t_scale, np.inf) - t_scale)
+        min_step = smallest_step(t, t_end)
         if not (h >= min_step):
             status = classify_failure(STEP_TOO_SMALL, t, y, fy, mon)
             break
@@ -211,8 +211,12 @@ def advance_multirate(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, a
                 err[i] = value if value == value else math.inf
                 refine[f] = stamp if err[i] > 1.0 else 0
             if level == 0:
-                for i in range(m):
-                    errors0[i] = err[i]
+                # The next macro step brings the QUANTILE of the top level's errors to about 1
+                # (err is not read again in this step, so it is sorted in place).
+                err[:m].sort()
+                q_err = err[min(n - 1, int(QUANTILE * n))]
+                factor = 10.0 if q_err == 0.0 else min(10.0, max(0.2, 0.9 * q_err**-0.2))
+                h_next = hh * factor
             # The followers that hear a refined one are refined with it: their stages used its.
             for i in range(m):
                 f = act[level, i]
@@ -242,11 +246,7 @@ def advance_multirate(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, a
                 for i in range(n_acc):
                     f = accepted[i]
                     while gi[f] < n_grid and grid[gi[f]] <= t_new:
-                        x = (grid[gi[f]] - t0) / hh
-                        h00 = (1.0 + 2.0 * x) * (1.0 - x) ** 2
-                        h10 = x * (1.0 - x) ** 2
-                        h01 = x * x * (3.0 - 2.0 * x)
-                        h11 = x * x * (x - 1.0)
+                        h00, h10, h01, h11 = hermite((grid[gi[f]] - t0) / hh)
                         for q in range(own_ptr[f], own_ptr[f + 1]):
                             idx = own_idx[q]
                             value = h00 * y[idx] + h10 * hh * fy[idx] + h01 * y_new[idx] + h11 * hh * k[6, idx]
@@ -294,11 +294,7 @@ def advance_multirate(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, a
         t = t_stop[0]
         steps += 1
         st[ST_GRID] = gi[0]
-        # The next macro step brings the QUANTILE of the top level's errors to about 1.
-        errors0.sort()
-        q_err = errors0[min(n - 1, int(QUANTILE * n))]
-        factor = 10.0 if q_err == 0.0 else min(10.0, max(0.2, 0.9 * q_err**-0.2))
-        h = (t_stop[0] - t_start[0]) * factor
+        h = h_next
     if status != RUNNING and status != SUCCESS:
         # Stopped partway through a macro step: the rows of the grid every follower has passed.
         lowest = gi[0]

@@ -55,6 +55,8 @@ _SOLVER_CONSTANTS = (
     "ERROR_DOP853",
     "DENSE_DOP853",
 )
+# Compiled helpers of _solver.py that the solver loops call.
+_SOLVER_HELPERS = ("hermite", "smallest_step")
 
 _MULTIRATE_NAMES = ("DENSE_P", "MAX_LEVEL", "MR_DEEPEST", "MR_EVALUATIONS", "QUANTILE")
 _SAMPLED_NAMES = ("STREAM_LOSS", "STREAM_V", "STREAM_X", "normal01", "quantise", "uniform01")
@@ -622,7 +624,7 @@ def _in_memory(
         "Plant": Plant,
         "Env": Env,
         "N_PLANT_SIGNALS": len(PLANT_SIGNALS),
-        **{name: getattr(_solver, name) for name in _SOLVER_CONSTANTS},
+        **{name: getattr(_solver, name) for name in _SOLVER_CONSTANTS + _SOLVER_HELPERS},
         **{name: getattr(_sampled, name) for name in _SAMPLED_NAMES},
         **{f"nussbaum_{cls.code}": cls.compiled for cls in nussbaums},
         **{f"actuator_{k}": cls.compiled for k, cls in enumerate(nonlinear)},
@@ -673,7 +675,7 @@ def _on_disk(
         assert place is not None
         imports += f"\nfrom {place[0]} import {place[1]} as actuator_{k}"
     header = _HEADER.format(
-        constants=", ".join(_SOLVER_CONSTANTS),
+        constants=", ".join(_SOLVER_CONSTANTS + _SOLVER_HELPERS),
         multirate=", ".join(_MULTIRATE_NAMES),
         kernel_module=location[0],
         kernel_name=location[1],

@@ -23,6 +23,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
 from . import _dop853
 
@@ -123,6 +124,21 @@ def tableau(method: str, step_control: str = "I") -> Tableau:
     raise ValueError(f"method: unknown integrator {method!r}; choose 'RK45' or 'DOP853'")
 
 
+@njit(cache=True)
+def smallest_step(t, t_end):
+    """The step below which a solve stops: ten spacings of t, but never of a t below 1e-3 t_end
+    (near t = 0 the spacing is 5e-324, and a run whose derivatives are enormous from the start
+    would crawl on 1e-21 s steps for ever)."""
+    t_scale = max(abs(t), 1e-3 * abs(t_end))
+    return 10.0 * abs(np.nextafter(t_scale, np.inf) - t_scale)
+
+
+@njit(cache=True)
+def hermite(s):
+    """The cubic Hermite weights at s in [0, 1] of (y0, h f0, y1, h f1) over one step."""
+    return (1.0 + 2.0 * s) * (1.0 - s) ** 2, s * (1.0 - s) ** 2, s * s * (3.0 - 2.0 * s), s * s * (s - 1.0)
+
+
 def initial_step(rhs, t0, y0, f0, p, rtol, atol, order, t_span, counters):
     """Hairer, Norsett & Wanner's starting step, as ``scipy.integrate._ivp.common.select_initial_step``."""
     n = y0.size
@@ -200,10 +216,7 @@ def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_s
         if max_steps > 0 and steps >= max_steps:
             status = MAX_STEPS
             break
-        # Ten spacings of t, but never of a t below 1e-3 t_end: near t = 0 the spacing is 5e-324 and
-        # a run whose derivatives are enormous from the start would crawl on 1e-21 s steps for ever.
-        t_scale = max(abs(t), 1e-3 * abs(t_end))
-        min_step = 10.0 * abs(np.nextafter(t_scale, np.inf) - t_scale)
+        min_step = smallest_step(t, t_end)
         rejected_here = False
         while True:
             # Written so that a NaN step (a non-finite error estimate) also stops.
@@ -326,11 +339,7 @@ def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_s
                 gi += 1
         # Hermite interpolation onto every grid time in (t, t_new].
         while gi < grid.size and grid[gi] <= t_new:
-            s = (grid[gi] - t) / hh
-            h00 = (1.0 + 2.0 * s) * (1.0 - s) ** 2
-            h10 = s * (1.0 - s) ** 2
-            h01 = s * s * (3.0 - 2.0 * s)
-            h11 = s * s * (s - 1.0)
+            h00, h10, h01, h11 = hermite((grid[gi] - t) / hh)
             for i in range(n):
                 out[gi, i] = h00 * y[i] + h10 * hh * fy[i] + h01 * y_new[i] + h11 * hh * f_new[i]
             gi += 1
