@@ -60,7 +60,7 @@ def main() -> None:
     print(f"{numba.get_num_threads()} threads")
     print()
     print("| followers | solver | status | steps | wall time (s) | us per agent and evaluation ", end="")
-    print("| max abs dx after 10 s |")
+    print("| max abs dx after 10 s, on the 0.1 s output grid |")
     print("|---|---|---|---|---|---|---|")
     runs = [] if args.only_multirate else [(n, None) for n in sizes]
     runs += [(args.serial, serial)] if args.serial and not args.only_multirate else []
