@@ -32,7 +32,7 @@ import numpy as np
 
 from .. import _compiled
 from ..interface import Env, Plant
-from . import _monitor, _multirate, _sampled, _solver
+from . import _byfollower, _monitor, _multirate, _sampled, _solver
 from ._engine import PLANT_SIGNALS
 
 PLANT_NAMES = ("f", "g", "delta1", "delta2", "actuator")
@@ -346,6 +346,7 @@ class PlantKernels(NamedTuple):
     lean: bool  # rhs compiled without reference counting (see _TEMPLATE)
     advance_multirate: Callable
     rhs_subset: Callable
+    advance_follower: Callable
 
 
 _LOCK = threading.Lock()
@@ -378,6 +379,7 @@ def _solver_source() -> str:
         (_solver.advance, "advance", "rhs"),
         (_solver.advance, "advance_held", "rhs_held"),
         (_multirate.advance_multirate, "advance_multirate", "rhs_subset"),
+        (_byfollower.advance_follower, "advance_follower", "rhs_subset"),
     ):
         node = ast.parse(textwrap.dedent(inspect.getsource(func))).body[0]
         assert isinstance(node, ast.FunctionDef) and node.args.args[0].arg == "rhs"
@@ -386,7 +388,7 @@ def _solver_source() -> str:
         node = _Renamed({"rhs": rhs}).visit(node)
         node.decorator_list = [ast.parse("njit(cache=CACHE)", mode="eval").body]
         parts.append(ast.unparse(node))
-    for loop in (_sampled.measure_and_communicate, _sampled.run_sampled, _sampled.derive_held):
+    for loop in (_byfollower.feed_value, _sampled.measure_and_communicate, _sampled.run_sampled, _sampled.derive_held):
         node = ast.parse(textwrap.dedent(inspect.getsource(loop))).body[0]
         assert isinstance(node, ast.FunctionDef)
         node.decorator_list = [ast.parse("njit(cache=CACHE)", mode="eval").body]
@@ -640,7 +642,8 @@ def _in_memory(
     rhs, derive, initial_step, advance = (namespace[k] for k in names)
     sampled = (namespace["run_sampled"], namespace["derive_held"])
     batch, multirate = namespace["run_batch"], (namespace["advance_multirate"], namespace["rhs_subset"])
-    return PlantKernels(rhs, derive, initial_step, advance, False, batch, *sampled, False, *multirate)
+    return PlantKernels(rhs, derive, initial_step, advance, False, batch, *sampled, False, *multirate,
+                        namespace["advance_follower"])  # fmt: skip
 
 
 def _on_disk(
@@ -689,7 +692,7 @@ def _on_disk(
     digest = hashlib.sha256()
     digest.update(text.encode())
     # numba's cache does not see changes in imported code, so their sources enter the name.
-    modules = {_compiled, _monitor, _multirate, _solver, _sampled, sys.modules[location[0]]}
+    modules = {_byfollower, _compiled, _monitor, _multirate, _solver, _sampled, sys.modules[location[0]]}
     modules |= {sys.modules[m] for m, _ in places}
     modules |= {sys.modules[cls.__module__] for cls in nonlinear}
     modules.add(sys.modules["mascot.interface"])
@@ -715,7 +718,7 @@ def _on_disk(
     # The module of a parallel kernel is written but compiled in memory (CACHE = False above).
     return PlantKernels(
         module.rhs, module.derive, module.initial_step, module.advance, inline, module.run_batch, module.run_sampled,
-        module.derive_held, lean, module.advance_multirate, module.rhs_subset,
+        module.derive_held, lean, module.advance_multirate, module.rhs_subset, module.advance_follower,
     )  # fmt: skip
 
 

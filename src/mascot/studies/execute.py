@@ -117,6 +117,7 @@ def run_chunk(task: dict) -> tuple[int, list[dict]]:
     from ..analysis.studies import verification_columns
     from ..scenario import loads_scenario
     from ..simulation.batch import simulate_batch
+    from ..simulation.byfollower import simulate_by_follower
 
     numba.set_num_threads(1)
     for module in task.get("plugins", ()):
@@ -125,17 +126,16 @@ def run_chunk(task: dict) -> tuple[int, list[dict]]:
     if key not in _BASES:
         _BASES[key] = loads_scenario(task["base_toml"], source="base.toml", allow_python=task["allow_python"])
     scenario = _BASES[key]
-    batch = simulate_batch(
-        scenario.problem,
-        scenario.controller,
-        task["variations"],
-        t0=scenario.t0,
-        t1=task["t1"],
-        saveat=task["saveat"],
-        solver=task["solver"],
-        chunk_size=len(task["variations"]),
-        implementation=scenario.implementation,
-    )
+
+    def solve(variations, solver):
+        if task.get("by_follower"):
+            return simulate_by_follower(scenario.problem, scenario.controller, variations, t0=scenario.t0,
+                                        t1=task["t1"], saveat=task["saveat"], solver=solver)  # fmt: skip
+        return simulate_batch(scenario.problem, scenario.controller, variations, t0=scenario.t0, t1=task["t1"],
+                              saveat=task["saveat"], solver=solver, chunk_size=len(variations),
+                              implementation=scenario.implementation)  # fmt: skip
+
+    batch = solve(task["variations"], task["solver"])
     rows = [{k: v for k, v in row.items() if k != "run" and k not in variation}
             for variation, row in zip(task["variations"], batch.rows, strict=True)]  # fmt: skip
     base_rtol = task["solver"].rtol
@@ -147,17 +147,7 @@ def run_chunk(task: dict) -> tuple[int, list[dict]]:
     for depth, solver in enumerate(task.get("verify_solvers", []), start=1):
         if not pending:
             break
-        reference = simulate_batch(
-            scenario.problem,
-            scenario.controller,
-            [task["variations"][k] for k in pending],
-            t0=scenario.t0,
-            t1=task["t1"],
-            saveat=task["saveat"],
-            solver=solver,
-            chunk_size=len(pending),
-            implementation=scenario.implementation,
-        )
+        reference = solve([task["variations"][k] for k in pending], solver)
         still = []
         for k, ref in zip(pending, reference.rows, strict=True):
             ref = {key: v for key, v in ref.items() if key != "run" and key not in task["variations"][k]}
@@ -354,7 +344,7 @@ def _write_parquet(rows: list[dict], path: Path, metadata: dict) -> None:
     write_atomically(path, lambda tmp: pq.write_table(table, tmp))
 
 
-def _part_done(path: Path, fingerprint: str, runs: range) -> bool:
+def _part_done(path: Path, fingerprint: str, runs: list[int]) -> bool:
     """A part holds exactly the runs ``runs`` of the sweep with ``fingerprint`` (else it is computed again).
 
     A part copied from another chunk, left by another sweep or cut short fails one of the checks.
@@ -411,7 +401,8 @@ def _combine(out: Path, chunks: int, metadata: dict) -> Path:
     import pyarrow.parquet as pq
 
     frames = [pq.read_table(_part_path(out, k)).to_pandas() for k in range(chunks)]
-    frame = pd.concat(frames, ignore_index=True)
+    # Parts of a sweep solved by follower hold groups of runs, not consecutive ones.
+    frame = pd.concat(frames, ignore_index=True).sort_values("run", kind="stable", ignore_index=True)
     table = pa.Table.from_pandas(frame, preserve_index=False)
     table = table.replace_schema_metadata({METADATA_KEY: json.dumps(metadata).encode()})
     path = out / TABLE
@@ -453,8 +444,8 @@ def run_sweep(
     workers = resolve_workers(workers, SweepError)
     _prepare(sweep, out)
     metadata = sweep.metadata()
-    size = sweep.chunk_size
-    chunks = -(-sweep.runs // size)
+    parts = sweep.chunks()
+    chunks = len(parts)
     todo, done_runs = [], 0
     base_toml = sweep.scenario.to_toml()
     verified = sweep.verified_runs
@@ -463,10 +454,9 @@ def run_sweep(
     for _ in range(sweep.settings.get("verify_rounds", 1)):
         solver = tightened(solver, factor)
         verify_solvers.append(solver)
-    for k in range(chunks):
-        lo, hi = k * size, min(sweep.runs, (k + 1) * size)
-        if _part_done(_part_path(out, k), sweep.fingerprint, range(lo, hi)):
-            done_runs += hi - lo
+    for k, runs in enumerate(parts):
+        if _part_done(_part_path(out, k), sweep.fingerprint, runs):
+            done_runs += len(runs)
             continue
         todo.append(
             {
@@ -477,9 +467,10 @@ def run_sweep(
                 "t1": sweep.t1,
                 "saveat": sweep.settings.get("saveat", sweep.scenario.saveat),
                 "solver": sweep.solver,
-                "variations": sweep.variations[lo:hi],
-                "columns": sweep.columns[lo:hi],
-                "verify": [k - lo for k in range(lo, hi) if k in verified],
+                "by_follower": sweep.by_follower,
+                "variations": [sweep.variations[r] for r in runs],
+                "columns": [sweep.columns[r] for r in runs],
+                "verify": [pos for pos, r in enumerate(runs) if r in verified],
                 "verify_solvers": verify_solvers,
             }
         )

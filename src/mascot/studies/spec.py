@@ -17,6 +17,7 @@ and seeded random draws from stated distributions. The runs are their product, i
     # step_control = "PI"          # its step-size control (I or PI); default the scenario's
     # rtol = 1e-8                  # tolerances of every run; default the scenario's
     # atol = 1e-11
+    # solve = "by_follower"        # each follower on its own, shared between runs ("network": all at once)
     # verify = "all"               # re-run every run (or an integer: a seeded sample) at rtol/100
     # verify_seed = 0
     # verify_factor = 100.0
@@ -73,6 +74,7 @@ TOP_KEYS = (
     "step_control",
     "rtol",
     "atol",
+    "solve",
     "verify",
     "verify_seed",
     "verify_factor",
@@ -81,6 +83,7 @@ TOP_KEYS = (
     "random",
 )
 DIRECTIONS = ("none", "all", "a1", "a2")
+SOLVES = ("network", "by_follower")
 DISTRIBUTIONS = ("uniform", "normal", "loguniform", "choice")
 AGENT_FIELDS = ("x0", "v0", "a1", "a2")
 BUILTIN_SWEEPS = ("directions-case1",)
@@ -151,13 +154,36 @@ class Sweep:
         return dataclasses.replace(self.scenario.solver, max_steps=self.settings["max_steps"], **overrides)
 
     @property
+    def by_follower(self) -> bool:
+        """Whether every run is solved follower by follower (``solve = "by_follower"``)."""
+        return self.settings.get("solve", "network") == "by_follower"
+
+    @property
     def solver_line(self) -> str:
         """The integrator of every run in words, for reports."""
         s = self.solver
+        way = "; each follower solved on its own (by_follower)" if self.by_follower else ""
         return (
             f"{s.method} ({s.step_control} step control) rtol {s.rtol:g}, atol {s.atol:g}, "
-            f"at most {s.max_steps:,} steps"
+            f"at most {s.max_steps:,} steps{way}"
         )
+
+    def chunks(self) -> list[list[int]]:
+        """The runs of each task and part file, in order: ``chunk_size`` consecutive runs, or, when
+        solved by follower, whole groups of runs that share the solves of every follower that
+        someone hears (so that those are shared), packed until a chunk holds ``chunk_size`` runs."""
+        size = self.chunk_size
+        if not self.by_follower:
+            return [list(range(lo, min(self.runs, lo + size))) for lo in range(0, self.runs, size)]
+        from ..simulation.byfollower import sharing_groups
+
+        out: list[list[int]] = []
+        for group in sharing_groups(self.scenario.problem, self.variations):
+            if out and len(out[-1]) < size:
+                out[-1].extend(group)
+            else:
+                out.append(list(group))
+        return out
 
     @property
     def verified_runs(self) -> frozenset:
@@ -414,6 +440,10 @@ def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = Fal
     for key in ("rtol", "atol"):
         if key in raw:
             settings[key] = r.number(raw[key], key, positive=True)
+    if "solve" in raw:
+        settings["solve"] = r.choice(raw["solve"], "solve", SOLVES)
+        if settings["solve"] == "by_follower":
+            _check_by_follower(r, scenario)
     if settings["verify_factor"] <= 1.0:
         r.fail("verify_factor", f"must be > 1 (the reference runs use rtol and atol divided by it), got "
                f"{settings['verify_factor']:g}")  # fmt: skip
@@ -449,6 +479,10 @@ def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = Fal
             if key in ("agents.a1", "agents.a2"):
                 where = "grid" if key in grid else "random.vary"
                 r.fail(f'{where}."{key}"', f"the signs of {key} are set by directions = {directions!r}")
+    if settings.get("solve") == "by_follower":
+        for key in (*grid, *dists):
+            if key.startswith("implementation."):
+                r.fail("solve", f"by_follower solves the continuous loop; {key} varies a digital controller")
     # Counted before anything is built: 2^(2n) patterns of a large network would not fit in memory.
     draws = random["draws"]
     layers = {"none": 0, "all": 2 * n, "a1": n, "a2": n}[directions]
@@ -503,6 +537,21 @@ def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = Fal
                 columns.append(cols)
     _check_runs(r, scenario, variations, columns)
     return Sweep(name, scenario, variations, columns, settings, tuple(grid), tuple(dists), allow_python)
+
+
+def _check_by_follower(r: Reader, scenario: Scenario) -> None:
+    """What solving follower by follower needs: no cycle among the followers, a continuous loop."""
+    from ..simulation.byfollower import follower_order
+
+    try:
+        follower_order(scenario.problem)
+    except ValueError as exc:
+        r.fail("solve", str(exc).partition(": ")[2])
+    if scenario.implementation.sampled:
+        r.fail("solve", "by_follower solves the continuous loop; the base scenario has a digital or networked "
+               "controller ([implementation]), which couples the followers through its samples")  # fmt: skip
+    if scenario.solver.multirate:
+        r.fail("solve", "by_follower gives every follower its own steps; the base scenario sets solver.multirate")
 
 
 def _check_runs(r: Reader, scenario: Scenario, variations: list, columns: list) -> None:

@@ -1,0 +1,282 @@
+"""``simulate_by_follower``: runs of a network without cycles, solved follower by follower.
+
+When no cycle runs through the followers' graph (a tree such as the paper's Figure 2, or any
+directed acyclic graph below the leader), the closed loop of eqs. (1)-(3) under a distributed
+controller is block lower-triangular: follower i's equations read its own states and the x, v of
+the followers it hears. So each follower can be solved on its own, everyone heard first, with its
+own adaptive steps and error control, reading its neighbours' x and v from the interpolant of
+their solves (SciPy's dense output of either method). That changes two things for a batch:
+
+- a follower's steps are its own, not the stiffest follower's;
+- runs that differ only downstream of a follower share its solve: the 256 sign patterns of the
+  paper's Case 1 (L -> 1 -> 2 -> {3, 4}) need 4 + 16 + 64 + 64 = 148 follower solves, not 1,024.
+
+A run is assembled from its followers' solves: it stops where its first follower stops (the
+escape, singularity or step collapse is that follower's, and so is the status), and the
+followers not downstream of it are solved again to that time, so that every extremum, integral
+and saved state is over the same horizon as in a solve of the whole network. The results agree
+with ``simulate_batch`` to the solver tolerance, not to the last bit (other steps).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..control.base import Controller
+from ..problem.problem import Problem
+from . import _byfollower, _solver
+from ._engine import kernels_for
+from ._monitor import D_LAST
+from .batch import BatchResult, _row, apply_variation, check_same_structure
+from .implementation import Implementation
+from .result import SimulationResult
+from .simulate import NON_FINITE, SolverOptions, _grid, _Run, check_call, finish_run, multirate_arrays, start_run
+
+__all__ = ["simulate_by_follower", "follower_order", "sharing_groups"]
+
+_PER_AGENT = "agents."
+_FIRST_RECORD = 4096
+
+
+def follower_order(problem: Problem) -> list[int]:
+    """The followers in an order where everyone a follower hears comes before it.
+
+    Raises ``ValueError`` naming the followers on a cycle when there is none such order.
+    """
+    indptr, indices, _ = problem.graph.csr
+    n = problem.n
+    heard = [set(int(j) for j in indices[indptr[i] : indptr[i + 1]]) for i in range(n)]
+    order: list[int] = []
+    placed: set[int] = set()
+    while len(order) < n:
+        ready = [i for i in range(n) if i not in placed and heard[i] <= placed]
+        if not ready:
+            left = sorted(i + 1 for i in range(n) if i not in placed)
+            raise ValueError(
+                f"solver.by_follower: the followers' graph has a cycle through followers {left} (or followers that "
+                "hear one); follower-by-follower solves need a graph without cycles"
+            )
+        order.extend(ready)
+        placed.update(ready)
+    return order
+
+
+def _upstream(problem: Problem) -> list[list[int]]:
+    """Per follower, itself and every follower whose state reaches it, sorted."""
+    indptr, indices, _ = problem.graph.csr
+    up: list[set[int]] = []
+    for i in follower_order(problem):
+        while len(up) <= i:
+            up.append(set())
+        up[i] = {i}
+        for j in indices[indptr[i] : indptr[i + 1]]:
+            up[i] |= up[int(j)]
+    return [sorted(s) for s in up]
+
+
+def _key(variation: dict, upstream: list[int], n: int) -> str:
+    """What a follower's solve depends on: per-follower settings of itself and its upstream, and
+    every setting that is not per follower."""
+    parts = {}
+    for name, value in sorted(variation.items()):
+        arr = np.asarray(value, dtype=float)
+        if name.startswith(_PER_AGENT) and arr.ndim <= 1:
+            arr = np.broadcast_to(arr, (n,))[upstream]
+        parts[name] = arr.tolist()
+    return json.dumps(parts, sort_keys=True)
+
+
+def sharing_groups(problem: Problem, variations: Sequence[dict]) -> list[list[int]]:
+    """The runs grouped so that runs sharing the solves of every follower someone hears are together
+    (each group in order of its first run; runs in order within it)."""
+    n = problem.n
+    upstream = _upstream(problem)
+    indptr, indices, _ = problem.graph.csr
+    heard = sorted(set(int(j) for j in indices))
+    groups: dict[tuple, list[int]] = {}
+    for r, variation in enumerate(variations):
+        groups.setdefault(tuple(_key(variation, upstream[i], n) for i in heard), []).append(r)
+    return list(groups.values())
+
+
+@dataclass
+class _Solve:
+    """One follower's solve: its run (grid columns of its states kept), its record for listeners."""
+
+    agent: int
+    run: _Run
+    own: np.ndarray
+    record: tuple  # (t, h, coefficients) of its accepted steps (empty when nobody hears it)
+
+    @property
+    def t(self) -> float:
+        return float(self.run.st[_solver.ST_T])
+
+    @property
+    def code(self) -> int:
+        return int(self.run.st[_solver.ST_STATUS])
+
+
+def simulate_by_follower(
+    problem: Problem,
+    controller: Controller,
+    variations: Sequence[dict],
+    *,
+    t1: float,
+    t0: float = 0.0,
+    saveat=None,
+    solver: SolverOptions | None = None,
+    keep_results: bool = False,
+    implementation: Implementation | None = None,
+) -> BatchResult:
+    """Run every variation as ``simulate_batch`` does, solving the followers one at a time.
+
+    Parameters as ``simulate_batch``; the graph must have no cycle through the followers. Solves
+    are shared between runs whose settings agree on a follower and everything upstream of it
+    (per-follower settings ``agents.<field>``; any other setting changes every follower).
+
+    Returns
+    -------
+    BatchResult
+        Rows as ``simulate_batch``'s; ``steps`` is the most accepted steps of one follower's solve
+        in the run, ``nfev`` the follower evaluations of the solves the run is made of (a shared
+        solve is counted in every run that uses it).
+    """
+    start = time.perf_counter()
+    solver, t0, t1 = check_call(problem, controller, solver, t0, t1)
+    if solver.multirate:
+        raise ValueError("solver.multirate: follower-by-follower solves give every follower its own steps already")
+    if implementation is not None and implementation.sampled:
+        raise ValueError(
+            "implementation: follower-by-follower solves are for the continuous loop; a digital or networked "
+            "controller couples the followers through its samples (use simulate_batch)"
+        )
+    if any(k.startswith("implementation.") for v in variations for k in v):
+        raise ValueError("variations: implementation.<field> settings need simulate_batch (a digital controller)")
+    n = problem.n
+    upstream = _upstream(problem)
+    order = follower_order(problem)
+    grid = _grid(float(t0), float(t1), saveat)
+    tab = _solver.tableau(solver.method, solver.step_control)
+    pairs = [apply_variation(problem, controller, v) for v in variations]
+    for variation, (prob, _) in zip(variations, pairs, strict=True):
+        check_same_structure(problem, prob, variation)
+    held = {cls for _, ctrl in pairs for cls in ctrl.nussbaum_functions()}
+    kernels = kernels_for(problem, controller, nussbaums=tuple(held))
+    size = start_run(problem, controller, kernels, grid, t0, t1).y.size
+    own_ptr, own_idx, child_ptr, _, _ = multirate_arrays(problem, controller, size)
+    indptr, indices, _ = problem.graph.csr
+    heard = [np.unique(indices[indptr[i] : indptr[i + 1]]).astype(np.int64) for i in range(n)]
+    listened = [child_ptr[i + 1] > child_ptr[i] for i in range(n)]
+    keys = [[_key(v, upstream[i], n) for i in range(n)] for v in variations]
+    solves: dict[tuple, _Solve] = {}
+
+    def solve(r: int, i: int, t_end: float) -> _Solve:
+        """Follower i of run r from t0 to t_end (or its own stop), its neighbours' solves done."""
+        memo = (i, keys[r][i], t_end)
+        if memo in solves:
+            return solves[memo]
+        prob, ctrl = pairs[r]
+        feeds = [solves[(int(j), keys[r][int(j)], t1)] for j in heard[i]]
+        for feed in feeds:
+            t_end = min(t_end, feed.t)
+        run = start_run(prob, ctrl, kernels, grid, t0, t1)
+        scratch = np.zeros_like(run.counters)
+        run.st[_solver.ST_H] = kernels.initial_step(
+            t0, run.y, run.fy, run.p, solver.rtol, solver.atol, tab.error_order, t1 - t0, scratch
+        )
+        run.counters[:] = 0.0
+        sig, _, _, _, _, sing_row, diag, *_ = run.mon
+        others = np.arange(n) != i
+        if int(sing_row) >= 0:
+            # Only follower i is watched: the others' entries hold their values at t0, never updated.
+            sig[int(sing_row), others] = 1.0
+            diag[D_LAST, others] = 1.0
+        own = own_idx[own_ptr[i] : own_ptr[i + 1]]
+        feed_ptr = np.zeros(len(feeds) + 1, dtype=np.int64)
+        for q, feed in enumerate(feeds):
+            feed_ptr[q + 1] = feed_ptr[q] + feed.record[0].size
+        if feeds:
+            feed_t = np.concatenate([f.record[0] for f in feeds])
+            feed_h = np.concatenate([f.record[1] for f in feeds])
+            feed_c = np.concatenate([f.record[2] for f in feeds])
+        else:
+            feed_t, feed_h, feed_c = np.zeros(1), np.ones(1), np.zeros((1, 2, _byfollower.FEED_ROWS))
+        capacity = _FIRST_RECORD if listened[i] else 0
+        rec: tuple = (np.empty(capacity), np.empty(capacity), np.zeros((capacity, 2, _byfollower.FEED_ROWS)))
+        rec_n = np.zeros(1, dtype=np.int64)
+        if not run.finite:
+            run.st[_solver.ST_STATUS] = NON_FINITE
+        else:
+            while True:
+                fol = (np.array([i], dtype=np.int64), np.concatenate([[i], heard[i]]).astype(np.int64), own,
+                       heard[i], feed_ptr, feed_t, feed_h, feed_c, feed_ptr[:-1].copy(), *rec, rec_n)  # fmt: skip
+                kernels.advance_follower(
+                    run.y, run.fy, run.st, t_end, grid, run.out, run.p, tab, solver.rtol, solver.atol,
+                    int(solver.max_steps), solver.max_abs_state, run.counters, run.mon, fol,
+                )  # fmt: skip
+                if run.st[_solver.ST_STATUS] != _solver.RUNNING:
+                    break
+                # The record is full: resume with one twice as long (same steps).
+                rec = tuple(np.concatenate([a, np.zeros_like(a)]) for a in rec)
+        m = int(rec_n[0])
+        record = (rec[0][:m].copy(), rec[1][:m].copy(), rec[2][:m].copy())
+        run.out = np.ascontiguousarray(run.out[:, own])  # only its own columns are read later
+        done = _Solve(i, run, own, record)
+        solves[memo] = done
+        return done
+
+    rows: list[dict] = []
+    results: list[SimulationResult] | None = [] if keep_results else None
+    for r, variation in enumerate(variations):
+        parts = {i: solve(r, i, t1) for i in order}
+        stops = [(parts[i].t, order.index(i)) for i in order if parts[i].code != _solver.SUCCESS]
+        t_stop = min(stops)[0] if stops else t1
+        failing = order[min(stops)[1]] if stops else None
+        for i in order:
+            if i != failing and parts[i].t > t_stop:
+                parts[i] = solve(r, i, t_stop)
+        result = _assemble(kernels, pairs[r], problem, grid, parts, failing, solver, t0, t1)
+        rows.append(_row(r, variation, result, pairs[r][1]))
+        if results is not None:
+            results.append(result)
+    return BatchResult(rows, results, time.perf_counter() - start)
+
+
+def _assemble(kernels, pair, problem, grid, parts, failing, solver, t0, t1) -> SimulationResult:
+    """One run's result from its followers' solves (each over the run's horizon)."""
+    prob, ctrl = pair
+    run = start_run(prob, ctrl, kernels, grid, t0, t1)
+    run.counters[:] = 0.0
+    mon = run.mon
+    per_agent = (0, 2, 3, 4, 6, 9, 10)  # sig, envelope, peak, peak_t, diag, integrals, previous
+    filled = grid.size
+    for i, part in parts.items():
+        run.out[:, part.own] = part.run.out
+        run.y[part.own] = part.run.y[part.own]
+        run.fy[part.own] = part.run.fy[part.own]
+        for k in per_agent:
+            mon[k][..., i] = part.run.mon[k][..., i]
+        run.counters += part.run.counters
+        filled = min(filled, int(part.run.st[_solver.ST_GRID]))
+    steps = [int(part.run.st[_solver.ST_STEPS]) for part in parts.values()]
+    last = parts[failing] if failing is not None else next(iter(parts.values()))
+    run.st[:] = last.run.st
+    run.st[_solver.ST_GRID] = filled
+    run.st[_solver.ST_STEPS] = max(steps)
+    run.st[_solver.ST_REJECTED] = sum(int(part.run.st[_solver.ST_REJECTED]) for part in parts.values())
+    if failing is not None:
+        mon[7][:] = parts[failing].run.mon[7]  # info: the failing follower (I_AGENT) and the evidence
+    else:
+        run.st[_solver.ST_T] = t1
+        run.st[_solver.ST_STATUS] = _solver.SUCCESS
+    done = finish_run(kernels, ctrl, problem, grid, run, solver)
+    done.stats["follower_steps"] = [int(parts[i].run.st[_solver.ST_STEPS]) for i in sorted(parts)]
+    attrs = {"problem": problem.name, **ctrl.describe(), "solve": "by_follower"}
+    return SimulationResult(done.t, done.signals, done.states, done.status, done.message, done.stats, attrs,
+                            done.extrema)  # fmt: skip
