@@ -83,30 +83,48 @@ def advance_follower(rhs, y, fy, st, t_end, grid, out, p, tab, rtol, atol, max_s
     e = tab.e
     e3 = tab.e3
     e5 = tab.e5
+    d = tab.d
     sig = mon[0]
     n_stages = b.size
     dop853 = tab.error_kind == ERROR_DOP853
     dense7 = dop853
     n_extra = tab.c_extra.size
-    n_own = own.size
+    m_own = own.size
     n_nb = nb.size
     recording = rec_t.size > 0
     beta = tab.beta
     expo = -1.0 / (tab.error_order + 1.0) + 0.75 * beta
     err_previous = st[ST_ERR_PREVIOUS]
-    size = y.size
-    k = np.empty((n_stages + 1 + n_extra, size))
-    dense = np.empty((tab.d.shape[0] + 3, size))
-    y_new = y.copy()
-    f_new = np.empty(size)
+    # The follower's states gathered into contiguous arrays (the stage sums vectorise over them);
+    # the full-length ``stage`` and ``deriv`` are what the right-hand side reads and writes.
+    yl = np.empty(m_own)
+    fl = np.empty(m_own)
+    for q in range(m_own):
+        yl[q] = y[own[q]]
+        fl[q] = fy[own[q]]
+    k = np.empty((n_stages + 1 + n_extra, m_own))
+    dense = np.empty((d.shape[0] + 3, m_own))
+    y_new = np.empty(m_own)
+    f_new = np.empty(m_own)
+    sums = np.empty(m_own)
     stage = y.copy()
+    deriv = np.empty(y.size)
     empty_sig = np.empty((0, 0))
+    # Where the follower's x and v sit among its own states (for the record).
+    q_x = 0
+    q_v = 0
+    for q in range(m_own):
+        if own[q] == i_agent:
+            q_x = q
+        if own[q] == n + i_agent:
+            q_v = q
     t = st[ST_T]
     h = st[ST_H]
     gi = int(st[ST_GRID])
     steps = int(st[ST_STEPS])
     rejected = int(st[ST_REJECTED])
     status = RUNNING
+    failed = False
     while True:
         if t >= t_end:
             status = SUCCESS
@@ -126,63 +144,70 @@ def advance_follower(rhs, y, fy, st, t_end, grid, out, p, tab, rtol, atol, max_s
             if t_new >= t_end:
                 t_new = t_end
             hh = t_new - t
-            for q in range(n_own):
-                i = own[q]
-                k[0, i] = fy[i]
+            for q in range(m_own):
+                k[0, q] = fl[q]
             for s in range(1, n_stages):
-                for q in range(n_own):
-                    i = own[q]
-                    acc = 0.0
-                    for j in range(s):
-                        acc += a[s, j] * k[j, i]
-                    stage[i] = y[i] + hh * acc
+                for q in range(m_own):
+                    sums[q] = 0.0
+                for j in range(s):
+                    coef = a[s, j]
+                    for q in range(m_own):
+                        sums[q] += coef * k[j, q]
+                for q in range(m_own):
+                    stage[own[q]] = yl[q] + hh * sums[q]
                 ts = t + c[s] * hh
-                for q in range(n_nb):
-                    j = nb[q]
-                    stage[j] = feed_value(q, ts, feed_ptr, feed_t, feed_h, feed_c, cursor, 0, dense7)
-                    stage[n + j] = feed_value(q, ts, feed_ptr, feed_t, feed_h, feed_c, cursor, 1, dense7)
-                rhs(ts, stage, p, k[s], empty_sig, counters, agent, needed)
-            for q in range(n_own):
-                i = own[q]
-                acc = 0.0
-                for j in range(n_stages):
-                    acc += b[j] * k[j, i]
-                y_new[i] = y[i] + hh * acc
-            for q in range(n_nb):
-                j = nb[q]
-                y_new[j] = feed_value(q, t_new, feed_ptr, feed_t, feed_h, feed_c, cursor, 0, dense7)
-                y_new[n + j] = feed_value(q, t_new, feed_ptr, feed_t, feed_h, feed_c, cursor, 1, dense7)
-            rhs(t_new, y_new, p, f_new, sig, counters, agent, needed)
-            for q in range(n_own):
-                i = own[q]
-                k[n_stages, i] = f_new[i]
+                for r in range(n_nb):
+                    j = nb[r]
+                    stage[j] = feed_value(r, ts, feed_ptr, feed_t, feed_h, feed_c, cursor, 0, dense7)
+                    stage[n + j] = feed_value(r, ts, feed_ptr, feed_t, feed_h, feed_c, cursor, 1, dense7)
+                rhs(ts, stage, p, deriv, empty_sig, counters, agent, needed)
+                for q in range(m_own):
+                    k[s, q] = deriv[own[q]]
+            for q in range(m_own):
+                sums[q] = 0.0
+            for j in range(n_stages):
+                coef = b[j]
+                for q in range(m_own):
+                    sums[q] += coef * k[j, q]
+            for q in range(m_own):
+                y_new[q] = yl[q] + hh * sums[q]
+                stage[own[q]] = y_new[q]
+            for r in range(n_nb):
+                j = nb[r]
+                stage[j] = feed_value(r, t_new, feed_ptr, feed_t, feed_h, feed_c, cursor, 0, dense7)
+                stage[n + j] = feed_value(r, t_new, feed_ptr, feed_t, feed_h, feed_c, cursor, 1, dense7)
+            rhs(t_new, stage, p, deriv, sig, counters, agent, needed)
+            for q in range(m_own):
+                f_new[q] = deriv[own[q]]
+                k[n_stages, q] = f_new[q]
             if dop853:
                 err5 = 0.0
                 err3 = 0.0
-                for q in range(n_own):
-                    i = own[q]
-                    scale = atol + max(abs(y[i]), abs(y_new[i])) * rtol
+                for q in range(m_own):
+                    scale = atol + max(abs(yl[q]), abs(y_new[q])) * rtol
                     a5 = 0.0
                     a3 = 0.0
                     for j in range(n_stages + 1):
-                        a5 += e5[j] * k[j, i]
-                        a3 += e3[j] * k[j, i]
+                        a5 += e5[j] * k[j, q]
+                        a3 += e3[j] * k[j, q]
                     err5 += (a5 / scale) ** 2
                     err3 += (a3 / scale) ** 2
                 if err5 == 0.0 and err3 == 0.0:
                     err = 0.0
                 else:
-                    err = hh * err5 / math.sqrt((err5 + 0.01 * err3) * n_own)
+                    err = hh * err5 / math.sqrt((err5 + 0.01 * err3) * m_own)
             else:
+                for q in range(m_own):
+                    sums[q] = 0.0
+                for j in range(n_stages + 1):
+                    coef = e[j]
+                    for q in range(m_own):
+                        sums[q] += coef * k[j, q]
                 err = 0.0
-                for q in range(n_own):
-                    i = own[q]
-                    acc = 0.0
-                    for j in range(n_stages + 1):
-                        acc += e[j] * k[j, i]
-                    scale = atol + max(abs(y[i]), abs(y_new[i])) * rtol
-                    err += (hh * acc / scale) ** 2
-                err = math.sqrt(err / n_own)
+                for q in range(m_own):
+                    scale = atol + max(abs(yl[q]), abs(y_new[q])) * rtol
+                    err += (hh * sums[q] / scale) ** 2
+                err = math.sqrt(err / m_own)
             if err < 1.0:
                 factor = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err**expo * err_previous**beta))
                 err_previous = max(err, 1e-4)
@@ -197,12 +222,13 @@ def advance_follower(rhs, y, fy, st, t_end, grid, out, p, tab, rtol, atol, max_s
             rejected_here = True
             rejected += 1
         if status != RUNNING:
-            status = classify_failure(status, t, y, fy, mon)
+            failed = True
             break
         slot = gi
         while slot < grid.size and grid[slot] < t_new:
             slot += 1
-        status = record_agents(t_new, y_new, slot, mon, agent, 1, False)
+        # ``stage`` holds the accepted state (own states and neighbours at t_new).
+        status = record_agents(t_new, stage, slot, mon, agent, 1, False)
         if status != RUNNING:
             break
         on_grid = gi < grid.size and grid[gi] <= t_new
@@ -210,78 +236,89 @@ def advance_follower(rhs, y, fy, st, t_end, grid, out, p, tab, rtol, atol, max_s
             # DOP853's interpolant: three more stages, then seven coefficient rows (as advance).
             for s in range(n_extra):
                 row = n_stages + 1 + s
-                for q in range(n_own):
-                    i = own[q]
-                    acc = 0.0
-                    for j in range(row):
-                        acc += tab.a_extra[s, j] * k[j, i]
-                    stage[i] = y[i] + hh * acc
+                for q in range(m_own):
+                    sums[q] = 0.0
+                for j in range(row):
+                    coef = tab.a_extra[s, j]
+                    for q in range(m_own):
+                        sums[q] += coef * k[j, q]
+                for q in range(m_own):
+                    stage[own[q]] = yl[q] + hh * sums[q]
                 ts = t + tab.c_extra[s] * hh
-                for q in range(n_nb):
-                    j = nb[q]
-                    stage[j] = feed_value(q, ts, feed_ptr, feed_t, feed_h, feed_c, cursor, 0, dense7)
-                    stage[n + j] = feed_value(q, ts, feed_ptr, feed_t, feed_h, feed_c, cursor, 1, dense7)
-                rhs(ts, stage, p, k[row], empty_sig, counters, agent, needed)
-            for q in range(n_own):
-                i = own[q]
-                delta = y_new[i] - y[i]
-                dense[0, i] = delta
-                dense[1, i] = hh * fy[i] - delta
-                dense[2, i] = 2.0 * delta - hh * (f_new[i] + fy[i])
-                for r in range(tab.d.shape[0]):
-                    acc = 0.0
-                    for j in range(k.shape[0]):
-                        acc += tab.d[r, j] * k[j, i]
-                    dense[3 + r, i] = hh * acc
+                for r in range(n_nb):
+                    j = nb[r]
+                    stage[j] = feed_value(r, ts, feed_ptr, feed_t, feed_h, feed_c, cursor, 0, dense7)
+                    stage[n + j] = feed_value(r, ts, feed_ptr, feed_t, feed_h, feed_c, cursor, 1, dense7)
+                rhs(ts, stage, p, deriv, empty_sig, counters, agent, needed)
+                for q in range(m_own):
+                    k[row, q] = deriv[own[q]]
+            for q in range(m_own):
+                delta = y_new[q] - yl[q]
+                dense[0, q] = delta
+                dense[1, q] = hh * fl[q] - delta
+                dense[2, q] = 2.0 * delta - hh * (f_new[q] + fl[q])
+            for r in range(d.shape[0]):
+                for q in range(m_own):
+                    sums[q] = 0.0
+                for j in range(k.shape[0]):
+                    coef = d[r, j]
+                    for q in range(m_own):
+                        sums[q] += coef * k[j, q]
+                for q in range(m_own):
+                    dense[3 + r, q] = hh * sums[q]
         if recording:
             m = rec_n[0]
             rec_t[m] = t
             rec_h[m] = hh
             for var in range(2):
-                i = i_agent + var * n
-                rec_c[m, var, 0] = y[i]
+                q = q_x if var == 0 else q_v
+                rec_c[m, var, 0] = yl[q]
                 if dense7:
                     for r in range(7):
-                        rec_c[m, var, 1 + r] = dense[r, i]
+                        rec_c[m, var, 1 + r] = dense[r, q]
                 else:
                     for col in range(4):
                         acc = 0.0
                         for j in range(7):
-                            acc += k[j, i] * DENSE_P[j, col]
+                            acc += k[j, q] * DENSE_P[j, col]
                         rec_c[m, var, 1 + col] = hh * acc
             rec_n[0] = m + 1
         while gi < grid.size and grid[gi] <= t_new:
             x = (grid[gi] - t) / hh
             if dense7:
-                for q in range(n_own):
-                    i = own[q]
+                for q in range(m_own):
                     acc = 0.0
                     for r in range(dense.shape[0] - 1, -1, -1):
-                        acc += dense[r, i]
+                        acc += dense[r, q]
                         acc *= x if (dense.shape[0] - 1 - r) % 2 == 0 else 1.0 - x
-                    out[gi, i] = y[i] + acc
+                    out[gi, own[q]] = yl[q] + acc
             else:
                 h00, h10, h01, h11 = hermite(x)
-                for q in range(n_own):
-                    i = own[q]
-                    out[gi, i] = h00 * y[i] + h10 * hh * fy[i] + h01 * y_new[i] + h11 * hh * f_new[i]
+                for q in range(m_own):
+                    out[gi, own[q]] = h00 * yl[q] + h10 * hh * fl[q] + h01 * y_new[q] + h11 * hh * f_new[q]
             gi += 1
         t = t_new
         steps += 1
         bad = False
-        for q in range(n_own):
-            i = own[q]
-            y[i] = y_new[i]
-            fy[i] = f_new[i]
-            if not (abs(y_new[i]) <= max_abs):
+        for q in range(m_own):
+            yl[q] = y_new[q]
+            fl[q] = f_new[q]
+            if not (abs(y_new[q]) <= max_abs):
                 bad = True
-        for q in range(n_nb):
-            j = nb[q]
-            y[j] = y_new[j]
-            y[n + j] = y_new[n + j]
         if bad:
-            status = classify_failure(DIVERGED, t, y, fy, mon)
+            status = DIVERGED
+            failed = True
             break
+    # Back into the full-length state: the follower's own entries (and its derivative).
+    for q in range(m_own):
+        y[own[q]] = yl[q]
+        fy[own[q]] = fl[q]
+    for r in range(n_nb):
+        j = nb[r]
+        y[j] = stage[j]
+        y[n + j] = stage[n + j]
+    if failed:
+        status = classify_failure(status, t, y, fy, mon)
     st[ST_T] = t
     st[ST_H] = h
     st[ST_GRID] = gi
