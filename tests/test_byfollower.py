@@ -61,7 +61,9 @@ def test_by_follower_runs_agree_with_the_whole_network_solve(both):
         assert a["ise"] == pytest.approx(b["ise"], rel=1e-4)
         if a["status"] == "success":
             assert a["max_abs_dx_after_10s"] == pytest.approx(b["max_abs_dx_after_10s"], rel=1e-4)
-            assert a["peak_abs_u"] == pytest.approx(b["peak_abs_u"], rel=1e-3)
+            # Maxima over each solve's own step ends: |u| peaks sharply in the fast start, where
+            # the two step sequences sample it 0.3 % apart (run 0: 37,489 against 37,394).
+            assert a["peak_abs_u"] == pytest.approx(b["peak_abs_u"], rel=1e-2)
             # Trapezoidal sums over each solve's own steps (fewer by follower): u^2 peaks at 1e9-1e10.
             assert a["control_energy"] == pytest.approx(b["control_energy"], rel=1e-2)
     # The escapes are named for the same follower; 4 and 3 escape at about 1.8 s.
@@ -152,3 +154,20 @@ def test_sweep_files_check_the_solve_setting():
     digital = 'base = "case1-digital"\nsolve = "by_follower"\n'
     with pytest.raises(SweepError, match="solve: by_follower solves the continuous loop"):
         loads_sweep(digital)
+
+
+def test_a_run_is_the_same_alone_or_in_a_group_whatever_its_checkpoints(monkeypatch):
+    # A solve depends only on what its follower hears (its first step too), and a follower solved
+    # again to an earlier stop resumes a checkpoint of its full solve: the same steps, bit for bit.
+    import mascot.simulation.byfollower as byfollower
+
+    problem, controller = mascot.case1(), mascot.paper_controller()
+    runs = [STUDY.variations[k] for k in (0, 16, 32, 48)]  # 16 and 32 escape at about 1.8 s
+    solver = mascot.SolverOptions(rtol=1e-6, atol=1e-9)
+    group = simulate_by_follower(problem, controller, runs, t1=3.0, solver=solver, keep_results=True).results
+    monkeypatch.setattr(byfollower, "_CHECKPOINTS", 1)  # no checkpoints: solved again from t0
+    monkeypatch.setattr(byfollower, "_FIRST_RECORD", 50)  # records grown (the solve resumed) many times
+    for variation, in_group in zip(runs, group, strict=True):
+        alone = simulate_by_follower(problem, controller, [variation], t1=3.0, solver=solver, keep_results=True)
+        np.testing.assert_array_equal(alone.results[0].states, in_group.states)
+        assert alone.results[0].extrema.integrals["iae"].tolist() == in_group.extrema.integrals["iae"].tolist()

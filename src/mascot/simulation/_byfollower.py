@@ -63,8 +63,10 @@ def feed_value(q, tau, feed_ptr, feed_t, feed_h, feed_c, cursor, var, dense7):
     return feed_c[m, var, 0] + acc
 
 
-def advance_follower(rhs, y, fy, st, t_end, grid, out, p, tab, rtol, atol, max_steps, max_abs, counters, mon, fol):
-    """Integrate follower ``agent[0]``'s states from st[ST_T] until t_end; y, fy updated in place.
+def advance_follower(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_steps, max_abs, counters,
+                     mon, fol):  # fmt: skip
+    """Integrate follower ``agent[0]``'s states from st[ST_T] until t_end (or the first step past
+    t_pause, status RUNNING, to be resumed with the same steps); y, fy updated in place.
 
     As ``_solver.advance`` (same step-size control and failure names), over the follower's state
     indices ``own`` alone. ``fol`` = (agent, needed, own, nb, feed_ptr, feed_t, feed_h, feed_c,
@@ -131,6 +133,8 @@ def advance_follower(rhs, y, fy, st, t_end, grid, out, p, tab, rtol, atol, max_s
             break
         if max_steps > 0 and steps >= max_steps:
             status = MAX_STEPS
+            break
+        if t > t_pause:
             break
         if recording and rec_n[0] >= rec_t.size:
             break

@@ -41,6 +41,9 @@ __all__ = ["simulate_by_follower", "follower_order", "sharing_groups"]
 
 _PER_AGENT = "agents."
 _FIRST_RECORD = 4096
+# A run that stops early (a follower escapes) needs the others over the same horizon: they resume
+# from the last of these checkpoints of their full solve (the same steps), not from t0.
+_CHECKPOINTS = 60
 
 
 def follower_order(problem: Problem) -> list[int]:
@@ -106,12 +109,14 @@ def sharing_groups(problem: Problem, variations: Sequence[dict]) -> list[list[in
 
 @dataclass
 class _Solve:
-    """One follower's solve: its run (grid columns of its states kept), its record for listeners."""
+    """One follower's solve: its run, its record for listeners, checkpoints, its saved states."""
 
     agent: int
     run: _Run
     own: np.ndarray
     record: tuple  # (t, h, coefficients) of its accepted steps (empty when nobody hears it)
+    checkpoints: list  # (t, arrays) every (t1 - t0) / _CHECKPOINTS of a full solve
+    saved: np.ndarray  # its columns of the output grid
 
     @property
     def t(self) -> float:
@@ -177,7 +182,8 @@ def simulate_by_follower(
     solves: dict[tuple, _Solve] = {}
 
     def solve(r: int, i: int, t_end: float) -> _Solve:
-        """Follower i of run r from t0 to t_end (or its own stop), its neighbours' solves done."""
+        """Follower i of run r from t0 to t_end (or its own stop), its neighbours' solves done;
+        a solve to an earlier t_end resumes the full one's last checkpoint before it."""
         memo = (i, keys[r][i], t_end)
         if memo in solves:
             return solves[memo]
@@ -185,49 +191,63 @@ def simulate_by_follower(
         feeds = [solves[(int(j), keys[r][int(j)], t1)] for j in heard[i]]
         for feed in feeds:
             t_end = min(t_end, feed.t)
-        run = start_run(prob, ctrl, kernels, grid, t0, t1)
-        scratch = np.zeros_like(run.counters)
-        run.st[_solver.ST_H] = kernels.initial_step(
-            t0, run.y, run.fy, run.p, solver.rtol, solver.atol, tab.error_order, t1 - t0, scratch
-        )
-        run.counters[:] = 0.0
-        sig, _, _, _, _, sing_row, diag, *_ = run.mon
-        others = np.arange(n) != i
-        if int(sing_row) >= 0:
-            # Only follower i is watched: the others' entries hold their values at t0, never updated.
-            sig[int(sing_row), others] = 1.0
-            diag[D_LAST, others] = 1.0
         own = own_idx[own_ptr[i] : own_ptr[i + 1]]
+        full = solves.get((i, keys[r][i], t1))
+        cursor = np.zeros(len(feeds), dtype=np.int64)  # set below: each feed's first step
+        resumed = full is not None and bool(full.checkpoints) and full.checkpoints[0][0] <= t_end
+        if full is not None and resumed:
+            run, cursor = _resume(full, t_end, grid)
+        else:
+            run = start_run(prob, ctrl, kernels, grid, t0, t1)
+            run.counters[:] = 0.0
+            run.st[_solver.ST_H] = _initial_step(kernels, run, own, i, heard[i], solver, tab.error_order, t1 - t0)
+            sig, _, _, _, _, sing_row, diag, *_ = run.mon
+            others = np.arange(n) != i
+            if int(sing_row) >= 0:
+                # Only follower i is watched: the others' entries hold their values at t0, never updated.
+                sig[int(sing_row), others] = 1.0
+                diag[D_LAST, others] = 1.0
         feed_ptr = np.zeros(len(feeds) + 1, dtype=np.int64)
         for q, feed in enumerate(feeds):
             feed_ptr[q + 1] = feed_ptr[q] + feed.record[0].size
+        if not resumed:
+            cursor = feed_ptr[:-1].copy()
         if feeds:
             feed_t = np.concatenate([f.record[0] for f in feeds])
             feed_h = np.concatenate([f.record[1] for f in feeds])
             feed_c = np.concatenate([f.record[2] for f in feeds])
         else:
             feed_t, feed_h, feed_c = np.zeros(1), np.ones(1), np.zeros((1, 2, _byfollower.FEED_ROWS))
-        capacity = _FIRST_RECORD if listened[i] else 0
+        # The full solve records its steps for listeners and keeps checkpoints for earlier stops.
+        whole = t_end == t1
+        capacity = _FIRST_RECORD if listened[i] and whole else 0
         rec: tuple = (np.empty(capacity), np.empty(capacity), np.zeros((capacity, 2, _byfollower.FEED_ROWS)))
         rec_n = np.zeros(1, dtype=np.int64)
+        pauses = list(t0 + (t1 - t0) * np.arange(1, _CHECKPOINTS) / _CHECKPOINTS) if whole else []
+        checkpoints: list[tuple] = []
         if not run.finite:
             run.st[_solver.ST_STATUS] = NON_FINITE
         else:
             while True:
                 fol = (np.array([i], dtype=np.int64), np.concatenate([[i], heard[i]]).astype(np.int64), own,
-                       heard[i], feed_ptr, feed_t, feed_h, feed_c, feed_ptr[:-1].copy(), *rec, rec_n)  # fmt: skip
+                       heard[i], feed_ptr, feed_t, feed_h, feed_c, cursor, *rec, rec_n)  # fmt: skip
+                t_pause = pauses[0] if pauses else np.inf
                 kernels.advance_follower(
-                    run.y, run.fy, run.st, t_end, grid, run.out, run.p, tab, solver.rtol, solver.atol,
+                    run.y, run.fy, run.st, t_end, t_pause, grid, run.out, run.p, tab, solver.rtol, solver.atol,
                     int(solver.max_steps), solver.max_abs_state, run.counters, run.mon, fol,
                 )  # fmt: skip
                 if run.st[_solver.ST_STATUS] != _solver.RUNNING:
                     break
-                # The record is full: resume with one twice as long (same steps).
-                rec = tuple(np.concatenate([a, np.zeros_like(a)]) for a in rec)
+                if pauses and run.st[_solver.ST_T] > pauses[0]:
+                    checkpoints.append(_checkpoint(run, grid, cursor))
+                    pauses.pop(0)
+                if capacity and rec_n[0] >= rec[0].size:
+                    # The record is full: resume with one twice as long (same steps).
+                    rec = tuple(np.concatenate([a, np.zeros_like(a)]) for a in rec)
         m = int(rec_n[0])
         record = (rec[0][:m].copy(), rec[1][:m].copy(), rec[2][:m].copy())
-        run.out = np.ascontiguousarray(run.out[:, own])  # only its own columns are read later
-        done = _Solve(i, run, own, record)
+        done = _Solve(i, run, own, record, checkpoints, np.ascontiguousarray(run.out[:, own]))
+        run.out = np.empty((0, 0))  # its own columns are in ``saved``
         solves[memo] = done
         return done
 
@@ -248,6 +268,57 @@ def simulate_by_follower(
     return BatchResult(rows, results, time.perf_counter() - start)
 
 
+def _initial_step(kernels, run: _Run, own, i: int, heard, solver, order: int, t_span: float) -> float:
+    """``_solver.initial_step`` over follower i's states alone (its neighbours moved along their
+    derivatives at t0): the step, like everything in its solve, depends only on what it hears."""
+    t0 = float(run.st[_solver.ST_T])
+    y0, f0 = run.y, run.fy
+    scale = solver.atol + np.abs(y0[own]) * solver.rtol
+    d0 = float(np.sqrt(np.mean((y0[own] / scale) ** 2)))
+    d1 = float(np.sqrt(np.mean((f0[own] / scale) ** 2)))
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    h0 = min(h0, t_span)
+    if not h0 > 0.0:
+        return 0.0  # a non-finite or vanishing start: the solve stops at once and names why
+    y1 = y0 + h0 * f0
+    f1 = np.zeros_like(y0)
+    needed = np.concatenate([[i], heard]).astype(np.int64)
+    kernels.rhs_subset(t0 + h0, y1, run.p, f1, np.empty((0, 0)), np.zeros_like(run.counters),
+                       np.array([i], dtype=np.int64), needed)  # fmt: skip
+    d2 = float(np.sqrt(np.mean(((f1[own] - f0[own]) / scale) ** 2))) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / (order + 1))
+    return min(100 * h0, h1, t_span)
+
+
+def _checkpoint(run: _Run, grid: np.ndarray, cursor: np.ndarray) -> tuple:
+    """What resuming a solve at its current time needs (the envelope's settled slots excepted),
+    ``cursor`` included: where each neighbour's interpolant was last read decides which of two
+    pieces gives a value on a step boundary (equal to rounding), so it decides the last bits."""
+    t = float(run.st[_solver.ST_T])
+    slot = int(np.searchsorted(grid, t, side="left"))
+    mon = tuple(m.copy() if isinstance(m, np.ndarray) and k != 2 else m for k, m in enumerate(run.mon))
+    envelope_row = run.mon[2][min(slot, run.mon[2].shape[0] - 1)].copy()
+    return t, slot, run.y.copy(), run.fy.copy(), run.st.copy(), run.counters.copy(), mon, envelope_row, cursor.copy()
+
+
+def _resume(full: _Solve, t_end: float, grid: np.ndarray) -> tuple[_Run, np.ndarray]:
+    """A run at the last checkpoint of ``full`` at or before t_end, to be continued to t_end, and
+    its neighbours' read positions."""
+    t, slot, y, fy, st, counters, mon, envelope_row, cursor = [c for c in full.checkpoints if c[0] <= t_end][-1]
+    final = full.run.mon[2]
+    envelope = np.zeros_like(final)
+    envelope[:slot] = final[:slot]  # slots of grid intervals passed before t are settled
+    envelope[min(slot, final.shape[0] - 1)] = envelope_row
+    out = np.full((grid.size, y.size), np.nan)
+    filled = int(st[_solver.ST_GRID])
+    out[:filled, full.own] = full.saved[:filled]
+    mon = tuple(envelope if k == 2 else (m.copy() if isinstance(m, np.ndarray) else m) for k, m in enumerate(mon))
+    return _Run(full.run.p, y.copy(), fy.copy(), counters.copy(), mon, st.copy(), out, True), cursor.copy()
+
+
 def _assemble(kernels, pair, problem, grid, parts, failing, solver, t0, t1) -> SimulationResult:
     """One run's result from its followers' solves (each over the run's horizon)."""
     prob, ctrl = pair
@@ -257,7 +328,7 @@ def _assemble(kernels, pair, problem, grid, parts, failing, solver, t0, t1) -> S
     per_agent = (0, 2, 3, 4, 6, 9, 10)  # sig, envelope, peak, peak_t, diag, integrals, previous
     filled = grid.size
     for i, part in parts.items():
-        run.out[:, part.own] = part.run.out
+        run.out[:, part.own] = part.saved
         run.y[part.own] = part.run.y[part.own]
         run.fy[part.own] = part.run.fy[part.own]
         for k in per_agent:
