@@ -171,3 +171,19 @@ def test_a_run_is_the_same_alone_or_in_a_group_whatever_its_checkpoints(monkeypa
         alone = simulate_by_follower(problem, controller, [variation], t1=3.0, solver=solver, keep_results=True)
         np.testing.assert_array_equal(alone.results[0].states, in_group.states)
         assert alone.results[0].extrema.integrals["iae"].tolist() == in_group.extrema.integrals["iae"].tolist()
+
+
+def test_a_follower_that_escapes_stops_everyone_who_hears_it():
+    # x' = x^2 on a chain L -> 1 -> 2 -> 3 without control: follower 1 (x0 = 1) escapes at
+    # t = 1, before 2 and 3 would (at 2 and 5 s); 2 ends with it and still feeds 3.
+    from .test_trust import NoControl, _square
+
+    agents = mascot.Agents(x0=[1.0, 0.5, 0.2], v0=0.0, a1=1.0, a2=1.0, f=_square)
+    problem = mascot.Problem(agents, mascot.Graph.chain(3), mascot.Leader.constant(0.0), mascot.NoFault(), name="sq")
+    split = simulate_by_follower(problem, NoControl(), [{}], t1=3.0, keep_results=True)
+    whole = simulate_batch(problem, NoControl(), [{}], t1=3.0, keep_results=True)
+    a, b = split.rows[0], whole.rows[0]
+    assert a["status"] == b["status"] == "escaped" and a["failing_agent"] == b["failing_agent"] == 1
+    assert a["t_final"] == pytest.approx(1.0, abs=1e-3) and a["t_final"] == pytest.approx(b["t_final"], abs=1e-4)
+    saved = split.results[0]
+    assert saved.t.size == whole.results[0].t.size and np.all(np.isfinite(saved.x))

@@ -1,9 +1,11 @@
 """Every control direction of Case 1.
 
 The 256 sign patterns of (a_i1, a_i2) with the paper's magnitudes and Scheme 1 with its gains,
-30 s each, in worker processes. For the docs build it runs at rtol 1e-6 without the repetition
-at tighter tolerances; `mascot sweep directions-case1` (part of `mascot reproduce`) runs the same
-study at rtol 1e-8 and verifies every run at 1e-10, which moves a few runs between classes.
+30 s each, in worker processes, with the shipped study's integrator (DOP853 at rtol 1e-8, each
+follower solved on its own and shared between the runs that agree upstream of it). For the docs
+build it leaves out the repetition at tighter tolerances; `mascot sweep directions-case1` (part of
+`mascot reproduce`) runs the same study and verifies every run at rtol 1e-10, where all 256 keep
+their class.
 """
 
 from pathlib import Path
@@ -16,8 +18,10 @@ name = "directions-case1-docs"
 base = "case1"
 directions = "all"
 chunk_size = 4
-rtol = 1e-6
-atol = 1e-9
+method = "DOP853"
+rtol = 1e-8
+atol = 1e-11
+solve = "by_follower"
 verify = "none"
 """
 

@@ -31,6 +31,7 @@ from .simulation import (
     SolverOptions,
     simulate,
     simulate_batch,
+    simulate_by_follower,
 )
 
 __version__ = "0.1.0"
@@ -84,5 +85,6 @@ __all__ = [
     "run_scenario",
     "simulate",
     "simulate_batch",
+    "simulate_by_follower",
     "with_overrides",
 ]

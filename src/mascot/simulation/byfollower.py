@@ -85,9 +85,13 @@ def _upstream(problem: Problem) -> list[list[int]]:
 def _key(variation: dict, upstream: list[int], n: int) -> str:
     """What a follower's solve depends on: per-follower settings of itself and its upstream, and
     every setting that is not per follower."""
-    parts = {}
+    parts: dict[str, object] = {}
     for name, value in sorted(variation.items()):
-        arr = np.asarray(value, dtype=float)
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            parts[name] = repr(value)  # not a number: compared as it is written
+            continue
         if name.startswith(_PER_AGENT) and arr.ndim <= 1:
             arr = np.broadcast_to(arr, (n,))[upstream]
         parts[name] = arr.tolist()
@@ -187,6 +191,9 @@ def simulate_by_follower(
         memo = (i, keys[r][i], t_end)
         if memo in solves:
             return solves[memo]
+        # A full solve records its steps for listeners and keeps checkpoints for earlier stops,
+        # also when it ends early because a follower it hears stopped.
+        whole = t_end == t1
         prob, ctrl = pairs[r]
         feeds = [solves[(int(j), keys[r][int(j)], t1)] for j in heard[i]]
         for feed in feeds:
@@ -218,8 +225,6 @@ def simulate_by_follower(
             feed_c = np.concatenate([f.record[2] for f in feeds])
         else:
             feed_t, feed_h, feed_c = np.zeros(1), np.ones(1), np.zeros((1, 2, _byfollower.FEED_ROWS))
-        # The full solve records its steps for listeners and keeps checkpoints for earlier stops.
-        whole = t_end == t1
         capacity = _FIRST_RECORD if listened[i] and whole else 0
         rec: tuple = (np.empty(capacity), np.empty(capacity), np.zeros((capacity, 2, _byfollower.FEED_ROWS)))
         rec_n = np.zeros(1, dtype=np.int64)
