@@ -145,9 +145,23 @@ def simulate_by_follower(
 ) -> BatchResult:
     """Run every variation as ``simulate_batch`` does, solving the followers one at a time.
 
-    Parameters as ``simulate_batch``; the graph must have no cycle through the followers. Solves
-    are shared between runs whose settings agree on a follower and everything upstream of it
-    (per-follower settings ``agents.<field>``; any other setting changes every follower).
+    Solves are shared between runs whose settings agree on a follower and everything upstream of
+    it (per-follower settings ``agents.<field>``; any other setting changes every follower). For
+    sweeps of small networks: every follower's solve holds the whole state's output grid while it
+    runs, so a single run of a large network belongs to ``SolverOptions(multirate=True)``.
+
+    Parameters
+    ----------
+    problem, controller : Problem, Controller
+        The base run; the graph must have no cycle through the followers.
+    variations : sequence of dict
+        Per run, the settings that differ (keys as in ``simulate_batch``).
+    t1, t0, saveat, solver
+        As in ``simulate`` (RK45 or DOP853; not ``multirate``).
+    keep_results : bool
+        Also return each run's ``SimulationResult``.
+    implementation : Implementation, optional
+        Only the continuous loop (a digital or networked controller is refused).
 
     Returns
     -------
