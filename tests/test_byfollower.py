@@ -187,3 +187,19 @@ def test_a_follower_that_escapes_stops_everyone_who_hears_it():
     assert a["t_final"] == pytest.approx(1.0, abs=1e-3) and a["t_final"] == pytest.approx(b["t_final"], abs=1e-4)
     saved = split.results[0]
     assert saved.t.size == whole.results[0].t.size and np.all(np.isfinite(saved.x))
+
+
+def test_the_command_line_runs_a_sweep_by_follower_and_resumes_it(tmp_path, capsys):
+    from mascot.cli import main
+
+    spec = tmp_path / "small.toml"
+    spec.write_text(SMALL.replace('verify = "all"', 'verify = "none"').replace("t1 = 2.0", "t1 = 1.0")
+                    + 'solve = "by_follower"\n')  # fmt: skip
+    args = ["sweep", str(spec), "--out", str(tmp_path / "s"), "--no-progress", "--workers", "1"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "sweep small: 16 runs in 4 chunks of runs that share solves" in out
+    assert "16 runs computed (0 were on disk)" in out
+    assert "each follower solved on its own (by_follower)" in (tmp_path / "s" / "report" / "study.md").read_text()
+    # A finished part of grouped runs is recognised: nothing is computed again.
+    assert main(args) == 0 and "0 runs computed (16 were on disk)" in capsys.readouterr().out

@@ -384,7 +384,11 @@ def run_study(args) -> int:
     if args.verify is not None:
         spec = with_verification(spec, args.verify)
     where = f"Dask ({args.dask})" if args.dask else "worker processes"
-    print(f"sweep {spec.name}: {spec.runs} runs in chunks of {spec.chunk_size}, on {where}", flush=True)
+    # Solved by follower, a chunk is a whole group of runs that share solves (often > chunk_size).
+    chunking = f"chunks of {spec.chunk_size}"
+    if spec.by_follower:
+        chunking = f"{len(spec.chunks())} chunks of runs that share solves"
+    print(f"sweep {spec.name}: {spec.runs} runs in {chunking}, on {where}", flush=True)
     outcome = run_sweep(spec, args.out, workers=args.workers, dask=args.dask, progress=not args.no_progress)
     if outcome.interrupted:
         print(
