@@ -63,6 +63,14 @@ def feed_value(q, tau, feed_ptr, feed_t, feed_h, feed_c, cursor, var, dense7):
     return feed_c[m, var, 0] + acc
 
 
+def feed_neighbours(stage, tau, n, nb, feed_ptr, feed_t, feed_h, feed_c, cursor, dense7):
+    """x and v of every neighbour ``nb`` at time ``tau`` into ``stage`` (see ``feed_value``)."""
+    for r in range(nb.size):
+        j = nb[r]
+        stage[j] = feed_value(r, tau, feed_ptr, feed_t, feed_h, feed_c, cursor, 0, dense7)
+        stage[n + j] = feed_value(r, tau, feed_ptr, feed_t, feed_h, feed_c, cursor, 1, dense7)
+
+
 def advance_follower(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_steps, max_abs, counters,
                      mon, fol):  # fmt: skip
     """Integrate follower ``agent[0]``'s states from st[ST_T] until t_end (or the first step past
@@ -160,10 +168,7 @@ def advance_follower(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, at
                 for q in range(m_own):
                     stage[own[q]] = yl[q] + hh * sums[q]
                 ts = t + c[s] * hh
-                for r in range(n_nb):
-                    j = nb[r]
-                    stage[j] = feed_value(r, ts, feed_ptr, feed_t, feed_h, feed_c, cursor, 0, dense7)
-                    stage[n + j] = feed_value(r, ts, feed_ptr, feed_t, feed_h, feed_c, cursor, 1, dense7)
+                feed_neighbours(stage, ts, n, nb, feed_ptr, feed_t, feed_h, feed_c, cursor, dense7)
                 rhs(ts, stage, p, deriv, empty_sig, counters, agent, needed)
                 for q in range(m_own):
                     k[s, q] = deriv[own[q]]
@@ -176,10 +181,7 @@ def advance_follower(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, at
             for q in range(m_own):
                 y_new[q] = yl[q] + hh * sums[q]
                 stage[own[q]] = y_new[q]
-            for r in range(n_nb):
-                j = nb[r]
-                stage[j] = feed_value(r, t_new, feed_ptr, feed_t, feed_h, feed_c, cursor, 0, dense7)
-                stage[n + j] = feed_value(r, t_new, feed_ptr, feed_t, feed_h, feed_c, cursor, 1, dense7)
+            feed_neighbours(stage, t_new, n, nb, feed_ptr, feed_t, feed_h, feed_c, cursor, dense7)
             rhs(t_new, stage, p, deriv, sig, counters, agent, needed)
             for q in range(m_own):
                 f_new[q] = deriv[own[q]]
@@ -249,10 +251,7 @@ def advance_follower(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, at
                 for q in range(m_own):
                     stage[own[q]] = yl[q] + hh * sums[q]
                 ts = t + tab.c_extra[s] * hh
-                for r in range(n_nb):
-                    j = nb[r]
-                    stage[j] = feed_value(r, ts, feed_ptr, feed_t, feed_h, feed_c, cursor, 0, dense7)
-                    stage[n + j] = feed_value(r, ts, feed_ptr, feed_t, feed_h, feed_c, cursor, 1, dense7)
+                feed_neighbours(stage, ts, n, nb, feed_ptr, feed_t, feed_h, feed_c, cursor, dense7)
                 rhs(ts, stage, p, deriv, empty_sig, counters, agent, needed)
                 for q in range(m_own):
                     k[row, q] = deriv[own[q]]

@@ -388,11 +388,12 @@ def _solver_source() -> str:
         node = _Renamed({"rhs": rhs}).visit(node)
         node.decorator_list = [ast.parse("njit(cache=CACHE)", mode="eval").body]
         parts.append(ast.unparse(node))
-    for loop in (_byfollower.feed_value, _sampled.measure_and_communicate, _sampled.run_sampled, _sampled.derive_held):
+    neighbours = (_byfollower.feed_value, _byfollower.feed_neighbours)
+    for loop in (*neighbours, _sampled.measure_and_communicate, _sampled.run_sampled, _sampled.derive_held):
         node = ast.parse(textwrap.dedent(inspect.getsource(loop))).body[0]
         assert isinstance(node, ast.FunctionDef)
         # The neighbour interpolant is read at every stage of a follower's solve: inlined there.
-        flags = ', inline="always"' if loop is _byfollower.feed_value else ""
+        flags = ', inline="always"' if loop in neighbours else ""
         node.decorator_list = [ast.parse(f"njit(cache=CACHE{flags})", mode="eval").body]
         parts.append(ast.unparse(node))
     return "\n\n\n".join(parts) + "\n"
