@@ -30,7 +30,7 @@ import numpy as np
 from ..control.base import Controller
 from ..problem.problem import Problem
 from . import _byfollower, _solver
-from ._engine import kernels_for
+from ._engine import initial_state, kernels_for
 from ._monitor import D_LAST
 from .batch import BatchResult, _row, apply_variation, check_same_structure
 from .implementation import Implementation
@@ -115,7 +115,6 @@ def sharing_groups(problem: Problem, variations: Sequence[dict]) -> list[list[in
 class _Solve:
     """One follower's solve: its run, its record for listeners, checkpoints, its saved states."""
 
-    agent: int
     run: _Run
     own: np.ndarray
     record: tuple  # (t, h, coefficients) of its accepted steps (empty when nobody hears it)
@@ -191,7 +190,7 @@ def simulate_by_follower(
         check_same_structure(problem, prob, variation)
     held = {cls for _, ctrl in pairs for cls in ctrl.nussbaum_functions()}
     kernels = kernels_for(problem, controller, nussbaums=tuple(held))
-    size = start_run(problem, controller, kernels, grid, t0, t1).y.size
+    size = initial_state(problem, controller).size
     own_ptr, own_idx, child_ptr, _, _ = multirate_arrays(problem, controller, size)
     indptr, indices, _ = problem.graph.csr
     heard = [np.unique(indices[indptr[i] : indptr[i + 1]]).astype(np.int64) for i in range(n)]
@@ -265,7 +264,7 @@ def simulate_by_follower(
                     rec = tuple(np.concatenate([a, np.zeros_like(a)]) for a in rec)
         m = int(rec_n[0])
         record = (rec[0][:m].copy(), rec[1][:m].copy(), rec[2][:m].copy())
-        done = _Solve(i, run, own, record, checkpoints, np.ascontiguousarray(run.out[:, own]))
+        done = _Solve(run, own, record, checkpoints, np.ascontiguousarray(run.out[:, own]))
         run.out = np.empty((0, 0))  # its own columns are in ``saved``
         solves[memo] = done
         return done
