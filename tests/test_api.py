@@ -41,3 +41,19 @@ def test_unknown_keywords_are_rejected():
         mascot.simulate(mascot.case1(), mascot.paper_controller(), t1=1.0, rtol=1e-3)
     with pytest.raises(TypeError, match="unexpected keyword argument 'rho'"):
         mascot.Scheme1(basis=mascot.GaussianFuzzyBasis([0.0]), rho=1.0)
+
+
+def test_signal_units_is_a_read_only_table_that_prints_iterates_and_serialises():
+    import json
+
+    from mascot.simulation import SIGNAL_UNITS
+
+    assert SIGNAL_UNITS["u"] == ("control input u_i", "") and "kappa1" in SIGNAL_UNITS  # a scheme's signal
+    assert len(list(SIGNAL_UNITS.values())) == len(SIGNAL_UNITS) > 6
+    assert repr(SIGNAL_UNITS).startswith("{'x': ('position x_i', '')")
+    assert json.loads(json.dumps(SIGNAL_UNITS))["u"] == ["control input u_i", ""]
+    assert json.loads(json.dumps(SIGNAL_UNITS, indent=1)) == json.loads(json.dumps(dict(SIGNAL_UNITS)))
+    with pytest.raises(TypeError, match="SIGNAL_UNITS is read-only"):
+        SIGNAL_UNITS["u"] = ("input", "N")
+    with pytest.raises(TypeError, match="SIGNAL_UNITS is read-only"):
+        SIGNAL_UNITS.update(u=("input", "N"))

@@ -5,6 +5,7 @@ leader-follower multi-agent systems with unknown control directions and actuator
 """
 
 from ._cache import ensure_writable_numba_cache
+from ._version import __version__ as __version__
 
 ensure_writable_numba_cache()  # before numba is imported: it reads NUMBA_CACHE_DIR once
 
@@ -33,8 +34,6 @@ from .simulation import (
     simulate_batch,
     simulate_by_follower,
 )
-
-__version__ = "0.1.0"
 
 # The application layer (mascot.app) imports matplotlib and xarray: loaded on first use.
 _APP = ("run_scenario", "compare", "reproduce", "with_overrides")

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import tomli_w
 
-from . import __version__
+from ._version import __version__
 from .analysis import comparison_markdown, comparison_rows, describe_metric, theory_summary, tracking_metrics
 from .cases import CASES, SCHEME_LABELS, SCHEMES
 from .control.scheme1 import Scheme1

@@ -8,7 +8,7 @@ import signal
 import sys
 from pathlib import Path
 
-from . import __version__
+from ._version import __version__
 from .app import (
     COMPARISON_MAX_STEPS,
     DEFAULT_SCHEMES,

@@ -15,7 +15,10 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-__all__ = ["Plant", "Env", "Signal", "StateLayout", "signal_rows"]
+__all__ = ["Plant", "Env", "Signal", "StateLayout", "signal_rows", "PLANT_SIGNALS"]
+
+# The plant's signal rows, before a controller's own (``Signal`` rows).
+PLANT_SIGNALS = ("x", "v", "x_d", "dx", "u", "uF")
 
 
 class Plant(NamedTuple):

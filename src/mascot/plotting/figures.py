@@ -4,11 +4,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..simulation.result import SimulationResult
+if TYPE_CHECKING:
+    # Only for annotations: SimulationResult.plot imports this module, so plotting reads results
+    # by their attributes and the import graph has no cycle.
+    from ..simulation.result import SimulationResult
 
 __all__ = ["plot_signal", "paper_figures", "PAPER_FIGURES"]
 
@@ -25,6 +29,11 @@ PAPER_FIGURES = (
 _LABELS = {name: (ylabel, title) for name, ylabel, title in PAPER_FIGURES}
 # Units when positions are dimensionless (Case 1); Case 2 passes radians (heading, yaw rate).
 DEFAULT_UNITS = {"v": "1/s", "alpha": "1/s"}
+
+
+def _is_result(obj) -> bool:
+    """Whether ``obj`` reads as a ``SimulationResult`` (output times, named signals, extrema)."""
+    return isinstance(getattr(obj, "signals", None), dict) and hasattr(obj, "t") and hasattr(obj, "extrema")
 
 
 def plot_signal(
@@ -58,7 +67,7 @@ def plot_signal(
     A signal whose peak exceeds 1000 times its median magnitude (for example u through the
     dead-zone transient) is drawn on a symmetric-log axis, and the label says so.
     """
-    if not isinstance(result, SimulationResult):
+    if not _is_result(result):
         raise TypeError(f"result: expected a SimulationResult, got {type(result).__name__}")
     values = result[name]
     chosen = _agents(agents, values.shape[1])

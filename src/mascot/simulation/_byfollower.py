@@ -28,9 +28,19 @@ from ._monitor import (  # noqa: F401  (read by the generated module)
     record_agents,
 )
 from ._multirate import DENSE_P  # noqa: F401  (read by the generated module)
-from ._solver import ERROR_DOP853, hermite, smallest_step  # noqa: F401  (read by the generated module)
+from ._solver import (  # noqa: F401  (read by the generated module)
+    ERROR_DOP853,
+    ST_ERR_PREVIOUS,
+    ST_GRID,
+    ST_H,
+    ST_REJECTED,
+    ST_STATUS,
+    ST_STEPS,
+    ST_T,
+    hermite,
+    smallest_step,
+)
 
-ST_T, ST_H, ST_GRID, ST_STATUS, ST_STEPS, ST_REJECTED, ST_ERR_PREVIOUS = range(7)
 # Coefficients kept per recorded step and variable (x, v): the value at the step's start, then
 # DOP853's seven interpolant rows, or RK45's four (times h; the last three unused).
 FEED_ROWS = 8

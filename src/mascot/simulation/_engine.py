@@ -11,11 +11,10 @@ import numba
 import numpy as np
 
 from ..control.base import Controller
-from ..interface import Plant
+from ..interface import PLANT_SIGNALS, Plant
 from ..problem.faults import NonlinearActuator, nonlinear_classes, pieces_per_agent, schedule_for
 from ..problem.problem import Problem
 
-PLANT_SIGNALS = ("x", "v", "x_d", "dx", "u", "uF")
 # Scratch rows of the plant layer: f, g, delta1, delta2, x', g + delta2, u, leader (3 rows), and
 # per edge the neighbours' x and v.
 WORK_ROWS = 12

@@ -23,18 +23,40 @@ failing agent, the evidence value.
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 
 import numpy as np
 from numba import njit
 
-# Status codes of a solve, shared with the Python side.
-RUNNING = 0
-SUCCESS = 1
-DIVERGED = 2
-STEP_TOO_SMALL = 3
-MAX_STEPS = 4
-ESCAPED = 5
-SINGULAR = 6
+
+class Status(IntEnum):
+    """How a solve stands or ended: the one enumeration of every loop (single-rate, multirate, by
+    follower, sampled) and of the Python side; ``result.status`` is the member's ``label``."""
+
+    RUNNING = 0
+    SUCCESS = 1
+    DIVERGED = 2
+    STEP_TOO_SMALL = 3
+    MAX_STEPS = 4
+    ESCAPED = 5
+    SINGULAR = 6
+    NON_FINITE = 7  # set from Python: the initial state or its derivative is not finite
+
+    @property
+    def label(self) -> str:
+        """The name of ``result.status``: ``"success"``, ``"escaped"``, ..."""
+        return self.name.lower()
+
+
+# The codes as plain integers, which the compiled loops freeze as constants.
+RUNNING = int(Status.RUNNING)
+SUCCESS = int(Status.SUCCESS)
+DIVERGED = int(Status.DIVERGED)
+STEP_TOO_SMALL = int(Status.STEP_TOO_SMALL)
+MAX_STEPS = int(Status.MAX_STEPS)
+ESCAPED = int(Status.ESCAPED)
+SINGULAR = int(Status.SINGULAR)
+NON_FINITE = int(Status.NON_FINITE)
 
 # diag rows
 D_MIN = 0  # smallest |denominator| over accepted steps

@@ -36,10 +36,17 @@ from ._monitor import (  # noqa: F401  (read by the generated module)
     classify_failure,
     record_agents,
 )
-from ._solver import hermite, smallest_step  # noqa: F401  (read by the generated module)
+from ._solver import (  # noqa: F401  (read by the generated module)
+    ST_GRID,
+    ST_H,
+    ST_REJECTED,
+    ST_STATUS,
+    ST_STEPS,
+    ST_T,
+    hermite,
+    smallest_step,
+)
 
-# Layout of the solver state array (as _solver's).
-ST_T, ST_H, ST_GRID, ST_STATUS, ST_STEPS, ST_REJECTED = range(6)
 # Layout of the multirate statistics array.
 MR_EVALUATIONS, MR_DEEPEST = range(2)
 MR_STATS = 2

@@ -31,9 +31,8 @@ import numba
 import numpy as np
 
 from .. import _compiled
-from ..interface import Env, Plant
+from ..interface import PLANT_SIGNALS, Env, Plant
 from . import _byfollower, _monitor, _multirate, _sampled, _solver
-from ._engine import PLANT_SIGNALS
 
 PLANT_NAMES = ("f", "g", "delta1", "delta2", "actuator")
 # Module-level integers of _solver.py that the solver loop reads (numba freezes them as constants).

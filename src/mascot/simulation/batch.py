@@ -19,10 +19,10 @@ from ..interface import Plant
 from ..problem.problem import Problem
 from . import _solver
 from ._engine import kernels_for, schedule
+from ._monitor import NON_FINITE
 from .implementation import Implementation
 from .result import SimulationResult
 from .simulate import (
-    NON_FINITE,
     SHARED_WATCH,
     SolverOptions,
     _grid,

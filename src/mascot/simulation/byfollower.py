@@ -31,11 +31,11 @@ from ..control.base import Controller
 from ..problem.problem import Problem
 from . import _byfollower, _solver
 from ._engine import initial_state, kernels_for
-from ._monitor import D_LAST
+from ._monitor import D_LAST, NON_FINITE
 from .batch import BatchResult, _row, apply_variation, check_same_structure
 from .implementation import Implementation
 from .result import SimulationResult
-from .simulate import NON_FINITE, SolverOptions, _grid, _Run, check_call, finish_run, multirate_arrays, start_run
+from .simulate import SolverOptions, _grid, _Run, check_call, finish_run, multirate_arrays, start_run
 
 __all__ = ["simulate_by_follower", "follower_order", "sharing_groups"]
 

@@ -42,28 +42,60 @@ def signal_units() -> dict[str, tuple[str, str]]:
 
 
 class _Units(dict):
-    """``SIGNAL_UNITS``: looked up afresh, so a scheme defined later is found."""
+    """``SIGNAL_UNITS``: {signal: (label, unit)}, read-only, looked up afresh on every read so that a
+    scheme registered later is found. A ``dict`` whose own entries are kept current, so that it
+    prints, compares and serialises (``json.dumps``) as the table it shows."""
+
+    def __init__(self) -> None:
+        super().__init__({**PLANT_SIGNAL_UNITS, **SAMPLED_SIGNAL_UNITS})
+
+    def _current(self) -> dict:
+        table = signal_units()
+        if dict.__len__(self) != len(table) or any(dict.get(self, k) != v for k, v in table.items()):
+            dict.clear(self)
+            dict.update(self, table)
+        return table
 
     def get(self, key, default=None):
-        return signal_units().get(key, default)
+        return self._current().get(key, default)
 
     def __getitem__(self, key):
-        return signal_units()[key]
+        return self._current()[key]
 
     def __contains__(self, key):
-        return key in signal_units()
+        return key in self._current()
 
     def __iter__(self):
-        return iter(signal_units())
+        return iter(self._current())
 
     def __len__(self):
-        return len(signal_units())
+        return len(self._current())
+
+    def __eq__(self, other):
+        return self._current() == other
+
+    __hash__ = None
+
+    def __repr__(self) -> str:
+        return repr(self._current())
 
     def items(self):
-        return signal_units().items()
+        return self._current().items()
 
     def keys(self):
-        return signal_units().keys()
+        return self._current().keys()
+
+    def values(self):
+        return self._current().values()
+
+    def copy(self) -> dict:
+        return dict(self._current())
+
+    def _read_only(self, *args, **kwargs):
+        raise TypeError("SIGNAL_UNITS is read-only: a controller's signals come from its `signals` table")
+
+    __setitem__ = __delitem__ = __ior__ = _read_only
+    update = pop = popitem = clear = setdefault = _read_only
 
 
 SIGNAL_UNITS = _Units()

@@ -29,7 +29,9 @@ from ._monitor import (
     I_EVIDENCE,
     INFO_SIZE,
     INTEGRAL_ROWS,
+    NON_FINITE,
     T_LAST,
+    Status,
 )
 from ._solver import METHODS, STEP_CONTROLS
 from .implementation import Implementation, SampledData, pack_sampler
@@ -37,8 +39,6 @@ from .result import Extrema, SimulationError, SimulationResult, Verification
 
 __all__ = ["SolverOptions", "simulate"]
 
-# Set from Python when the initial state or its derivative is not finite (no step is taken).
-NON_FINITE = 7
 # Plant signals whose extrema over every accepted step the solver keeps.
 EXTREMA_SIGNALS = ("dx", "u", "uF")
 # Entries of the watch tuple that every run of a batch shares (the signal rows it reads).
@@ -617,29 +617,29 @@ def status_message(
     t = st[_solver.ST_T]
     agent = int(info[I_AGENT])
     x, v = y[:n], y[n : 2 * n]
-    if code == _solver.SUCCESS:
-        return "success", "reached the end of the horizon", None
-    if code == NON_FINITE:
+    if code == Status.SUCCESS:
+        return Status.SUCCESS.label, "reached the end of the horizon", None
+    if code == Status.NON_FINITE:
         who = f" (follower {agent + 1})" if agent >= 0 else ""
         failing = agent + 1 if agent >= 0 else None
-        return "non_finite", f"the initial state or its derivative is not finite{who}", failing
-    if code == _solver.MAX_STEPS:
+        return Status.NON_FINITE.label, f"the initial state or its derivative is not finite{who}", failing
+    if code == Status.MAX_STEPS:
         message = (
             f"the number of steps reached max_steps = {solver.max_steps:,} at t = {t:.6g} s: inconclusive "
             "(the run may finish with a larger SolverOptions.max_steps)"
         )
-        return "max_steps", message, None
-    if code == _solver.ESCAPED:
+        return Status.MAX_STEPS.label, message, None
+    if code == Status.ESCAPED:
         i = agent
         message = (
             f"follower {i + 1} escaped in finite time at t = {t:.6g} s (x_{i + 1} = {x[i]:.3g}, v_{i + 1} = "
             f"{v[i]:.3g} and growing {info[I_EVIDENCE]:.3g} times faster than its average exponential rate)"
         )
-        return "escaped", message, i + 1
-    if code == _solver.SINGULAR:
+        return Status.ESCAPED.label, message, i + 1
+    if code == Status.SINGULAR:
         i = agent
-        return "singular", controller.singular_message(i, float(t), float(info[I_EVIDENCE])), i + 1
-    if code == _solver.DIVERGED:
+        return Status.SINGULAR.label, controller.singular_message(i, float(t), float(info[I_EVIDENCE])), i + 1
+    if code == Status.DIVERGED:
         k = int(np.argmax(np.where(np.isfinite(y), np.abs(y), np.inf)))
         label = None
         if k >= 2 * n:
@@ -656,7 +656,7 @@ def status_message(
             f"{who} diverged: {what} = {y[k]:.3g} exceeded max_abs_state = {solver.max_abs_state:.3g} at "
             f"t = {t:.6g} s{where}, growing no faster than exponentially"
         )
-        return "diverged", message, (i + 1 if i >= 0 else None)
+        return Status.DIVERGED.label, message, (i + 1 if i >= 0 else None)
     # STEP_TOO_SMALL: neither an escape nor a singular alpha-dot. Name the fastest follower.
     with np.errstate(invalid="ignore", divide="ignore"):
         scale = solver.atol + solver.rtol * np.abs(y)
@@ -671,7 +671,7 @@ def status_message(
     )
     if solver.rtol < 100 * np.finfo(float).eps:
         message += f"; rtol = {solver.rtol:g} is below 100 x machine epsilon, which no float64 step can meet"
-    return "step_too_small", message, i + 1
+    return Status.STEP_TOO_SMALL.label, message, i + 1
 
 
 def _progress_bar(total: float, problem: Problem, controller: Controller):

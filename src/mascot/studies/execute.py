@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .. import __version__
+from .._version import __version__
 from ..registry import plugin_modules
 from ..simulation.simulate import tightened
 from .spec import Sweep, SweepError

@@ -51,7 +51,7 @@ from typing import Any
 import numpy as np
 import tomli_w
 
-from .. import __version__
+from .._version import __version__
 from ..reader import Reader, kind_of, parse_toml, read_text, shipped_text
 from ..scenario import BUILTIN, Scenario, ScenarioError, builtin_scenario, check_output_times, load_scenario
 from ..simulation._engine import initial_state

@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..registry import plugin_modules
 from ..studies.execute import (
     _DaskExecutor,

@@ -56,7 +56,7 @@ from typing import Any
 import numpy as np
 import tomli_w
 
-from .. import __version__
+from .._version import __version__
 from ..analysis.studies import TRACK_BAND
 from ..reader import Reader, kind_of, parse_toml, read_text, shipped_text
 from ..scenario import ScenarioError
