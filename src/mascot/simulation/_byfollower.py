@@ -104,7 +104,7 @@ def advance_follower(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, at
     e3 = tab.e3
     e5 = tab.e5
     d = tab.d
-    sig = mon[0]
+    sig = mon.signals
     n_stages = b.size
     dop853 = tab.error_kind == ERROR_DOP853
     dense7 = dop853

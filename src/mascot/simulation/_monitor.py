@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from enum import IntEnum
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -57,6 +58,46 @@ MAX_STEPS = int(Status.MAX_STEPS)
 ESCAPED = int(Status.ESCAPED)
 SINGULAR = int(Status.SINGULAR)
 NON_FINITE = int(Status.NON_FINITE)
+
+
+class Monitor(NamedTuple):
+    """What ``record_step`` watches and folds every accepted step into (see the module docstring).
+
+    A ``typing.NamedTuple``: the compiled loops read it by attribute, which numba compiles to a
+    field offset. In a batch every per-run field gains a leading run axis (``PER_RUN``).
+    """
+
+    signals: np.ndarray  # (signal rows, n): the signals of the last trial step (scratch)
+    track: np.ndarray  # int64: the signal rows whose extrema are kept
+    envelope: np.ndarray  # (grid slots + 1, tracked, n)
+    peak: np.ndarray  # (tracked, n)
+    peak_t: np.ndarray  # (tracked, n)
+    singular_row: np.int64  # the alpha-dot denominator's signal row (-1: none)
+    diag: np.ndarray  # (DIAG_ROWS, n)
+    info: np.ndarray  # (INFO_SIZE,)
+    integrand_rows: np.ndarray  # int64: the rows of dx and u
+    integrals: np.ndarray  # (INTEGRAL_ROWS, n)
+    previous: np.ndarray  # (2, n): dx and u at the previous accepted step
+
+
+# Fields of ``Monitor`` that every run of a batch shares; the others are per run (and per agent).
+SHARED = ("track", "singular_row", "integrand_rows")
+PER_RUN = tuple(name for name in Monitor._fields if name not in SHARED)
+
+
+def stacked(monitors: list[Monitor]) -> Monitor:
+    """The monitor of a batch: every per-run field of ``monitors`` stacked along a leading run axis."""
+    fields: dict[str, Any] = {
+        name: np.ascontiguousarray(np.stack([getattr(m, name) for m in monitors])) for name in PER_RUN
+    }
+    return monitors[0]._replace(**fields)
+
+
+def run_of(batch: Monitor, r: int) -> Monitor:
+    """Run ``r``'s monitor in a batch's (views of its per-run fields)."""
+    fields: dict[str, Any] = {name: getattr(batch, name)[r] for name in PER_RUN}
+    return batch._replace(**fields)
+
 
 # diag rows
 D_MIN = 0  # smallest |denominator| over accepted steps
@@ -103,14 +144,24 @@ def record_step(t_new, y_new, slot, mon):
     step (the step crossed alpha' = infinity and must not be accepted).
     """
     # ``agents`` is not read when ``every``: any int64 array will do (none is allocated here).
-    return record_agents(t_new, y_new, slot, mon, mon[1], mon[0].shape[1], True)
+    return record_agents(t_new, y_new, slot, mon, mon.track, mon.signals.shape[1], True)
 
 
 @njit(cache=True, _nrt=False)  # type: ignore[call-overload]
 def record_agents(t_new, y_new, slot, mon, agents, count, every):
     """``record_step`` for the agents ``agents[:count]`` alone (every agent when ``every``), whose
     step ended at ``t_new`` (a multirate solve accepts a step for some agents at a time)."""
-    sig, track, envelope, peak, peak_t, sing_row, diag, info, integrand_rows, integrals, previous = mon
+    sig = mon.signals
+    track = mon.track
+    envelope = mon.envelope
+    peak = mon.peak
+    peak_t = mon.peak_t
+    sing_row = mon.singular_row
+    diag = mon.diag
+    info = mon.info
+    integrand_rows = mon.integrand_rows
+    integrals = mon.integrals
+    previous = mon.previous
     n = sig.shape[1]
     if sing_row >= 0:
         crossed = False
@@ -176,10 +227,10 @@ def classify_failure(candidate, t, y, fy, mon):
     an agent's size grew by ESCAPE_GROWTH since the older checkpoint and grows faster than
     exponentially; otherwise the candidate. Sets info[I_AGENT] and info[I_EVIDENCE].
     """
-    sig = mon[0]
-    sing_row = mon[5]
-    diag = mon[6]
-    info = mon[7]
+    sig = mon.signals
+    sing_row = mon.singular_row
+    diag = mon.diag
+    info = mon.info
     n = sig.shape[1]
     if sing_row >= 0:
         best = np.inf

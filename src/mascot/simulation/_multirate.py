@@ -86,7 +86,7 @@ def advance_multirate(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, a
     b = tab.b
     c = tab.c
     e = tab.e
-    sig = mon[0]
+    sig = mon.signals
     n = plant.n
     size = y.size
     n_grid = grid.size

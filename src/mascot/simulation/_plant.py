@@ -67,7 +67,7 @@ import numpy as np
 from numba import njit, prange
 from mascot._compiled import actuator_eval, actuator_eval_row, leader_eval
 from mascot.interface import Env, Plant
-from mascot.simulation._monitor import classify_failure, record_agents, record_step
+from mascot.simulation._monitor import Monitor, classify_failure, record_agents, record_step
 from mascot.simulation._multirate import {multirate}
 from mascot.simulation._solver import {constants}
 from mascot.simulation._sampled import STREAM_LOSS, STREAM_V, STREAM_X, normal01, quantise, uniform01
@@ -320,11 +320,10 @@ def _batch_source(n_q: int) -> str:
     return f"""
 @njit(parallel=True, cache=CACHE)
 def run_batch(PL, Q, W, Y, FY, ST, grid, OUT, tab, rtol, atol, order, max_steps, max_abs, C, t0, t1, M):
-    SIG, TRACK, ENV, PEAK, PEAK_T, SING_ROW, DIAG, INFO, INTEGRAND_ROWS, INTEGRALS, PREVIOUS = M
     for r in prange(Y.shape[0]):
         p = ({plant}, ({q}), W[r])
-        mon = (SIG[r], TRACK, ENV[r], PEAK[r], PEAK_T[r], SING_ROW, DIAG[r], INFO[r], INTEGRAND_ROWS, INTEGRALS[r],
-               PREVIOUS[r])
+        mon = Monitor(M.signals[r], M.track, M.envelope[r], M.peak[r], M.peak_t[r], M.singular_row, M.diag[r],
+                      M.info[r], M.integrand_rows, M.integrals[r], M.previous[r])
         rhs(t0, Y[r], p, FY[r], np.empty((0, 0)), C[r])
         ST[r, 1] = initial_step(t0, Y[r], FY[r], p, rtol, atol, order, t1 - t0, C[r])
         advance(Y[r], FY[r], ST[r], t1, t1, grid, OUT[r], p, tab, rtol, atol, max_steps, max_abs, C[r], mon)
@@ -621,6 +620,7 @@ def _in_memory(
         "actuator_eval_row": _compiled.actuator_eval_row,
         "leader_eval": _compiled.leader_eval,
         "record_step": _monitor.record_step,
+        "Monitor": _monitor.Monitor,
         "record_agents": _monitor.record_agents,
         **{name: getattr(_multirate, name) for name in _MULTIRATE_NAMES},
         "classify_failure": _monitor.classify_failure,

@@ -143,9 +143,9 @@ def run_sampled(y, fy, st, t1, k_stop, grid, out, p, tab, rtol, atol, max_steps,
     size = y.size
     ps = 2 * n
     span = ps if S.euler else size
-    sig = mon[0]
-    integrand_rows = mon[8]
-    previous = mon[10]
+    sig = mon.signals
+    integrand_rows = mon.integrand_rows
+    previous = mon.previous
     period = S.period
     status = RUNNING  # noqa: F821
     finished = False

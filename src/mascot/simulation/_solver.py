@@ -184,7 +184,7 @@ def advance(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_s
     e = tab.e
     e3 = tab.e3
     e5 = tab.e5
-    sig = mon[0]
+    sig = mon.signals
     n_stages = b.size
     dop853 = tab.error_kind == ERROR_DOP853
     dense7 = tab.dense_kind == DENSE_DOP853

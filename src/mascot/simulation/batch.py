@@ -19,11 +19,10 @@ from ..interface import Plant
 from ..problem.problem import Problem
 from . import _solver
 from ._engine import kernels_for, schedule
-from ._monitor import NON_FINITE
+from ._monitor import NON_FINITE, run_of, stacked
 from .implementation import Implementation
 from .result import SimulationResult
 from .simulate import (
-    SHARED_WATCH,
     SolverOptions,
     _grid,
     _Run,
@@ -215,10 +214,7 @@ def simulate_batch(
         finite = np.array([r.finite for r in runs])
         # A run that starts non-finite takes no step (its horizon is empty).
         st[~finite, _solver.ST_T] = t1
-        mon = tuple(
-            runs[0].mon[k] if k in SHARED_WATCH else np.ascontiguousarray(np.stack([r.mon[k] for r in runs]))
-            for k in range(len(runs[0].mon))
-        )
+        mon = stacked([r.mon for r in runs])
         # Runs differ in cost by orders of magnitude: hand them out one at a time, not in blocks.
         with numba.parallel_chunksize(1):
             kernels.run_batch(
@@ -237,7 +233,7 @@ def simulate_batch(
                 _Run(
                     (Plant(*(a[r] for a in plant)), tuple(a[r] for a in q), work[r]),
                     y[r], fy[r], counters[r],
-                    tuple(m if k in SHARED_WATCH else m[r] for k, m in enumerate(mon)),
+                    run_of(mon, r),
                     st[r], out[r], run.finite,
                 ),
                 solver,

@@ -24,6 +24,7 @@ import json
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -31,7 +32,7 @@ from ..control.base import Controller
 from ..problem.problem import Problem
 from . import _byfollower, _solver
 from ._engine import initial_state, kernels_for
-from ._monitor import D_LAST, NON_FINITE
+from ._monitor import D_LAST, NON_FINITE, PER_RUN
 from .batch import BatchResult, _row, apply_variation, check_same_structure
 from .implementation import Implementation
 from .result import SimulationResult
@@ -317,8 +318,10 @@ def _checkpoint(run: _Run, grid: np.ndarray, cursor: np.ndarray) -> tuple:
     pieces gives a value on a step boundary (equal to rounding), so it decides the last bits."""
     t = float(run.st[_solver.ST_T])
     slot = int(np.searchsorted(grid, t, side="left"))
-    mon = tuple(m.copy() if isinstance(m, np.ndarray) and k != 2 else m for k, m in enumerate(run.mon))
-    envelope_row = run.mon[2][min(slot, run.mon[2].shape[0] - 1)].copy()
+    # The envelope's settled slots are not copied: ``_resume`` takes them from the finished solve.
+    copies: dict[str, Any] = {name: getattr(run.mon, name).copy() for name in PER_RUN if name != "envelope"}
+    mon = run.mon._replace(**copies)
+    envelope_row = run.mon.envelope[min(slot, run.mon.envelope.shape[0] - 1)].copy()
     return t, slot, run.y.copy(), run.fy.copy(), run.st.copy(), run.counters.copy(), mon, envelope_row, cursor.copy()
 
 
@@ -326,14 +329,15 @@ def _resume(full: _Solve, t_end: float, grid: np.ndarray) -> tuple[_Run, np.ndar
     """A run at the last checkpoint of ``full`` at or before t_end, to be continued to t_end, and
     its neighbours' read positions."""
     t, slot, y, fy, st, counters, mon, envelope_row, cursor = [c for c in full.checkpoints if c[0] <= t_end][-1]
-    final = full.run.mon[2]
+    final = full.run.mon.envelope
     envelope = np.zeros_like(final)
     envelope[:slot] = final[:slot]  # slots of grid intervals passed before t are settled
     envelope[min(slot, final.shape[0] - 1)] = envelope_row
     out = np.full((grid.size, y.size), np.nan)
     filled = int(st[_solver.ST_GRID])
     out[:filled, full.own] = full.saved[:filled]
-    mon = tuple(envelope if k == 2 else (m.copy() if isinstance(m, np.ndarray) else m) for k, m in enumerate(mon))
+    copies: dict[str, Any] = {name: getattr(mon, name).copy() for name in PER_RUN if name != "envelope"}
+    mon = mon._replace(envelope=envelope, **copies)
     return _Run(full.run.p, y.copy(), fy.copy(), counters.copy(), mon, st.copy(), out, True), cursor.copy()
 
 
@@ -343,14 +347,14 @@ def _assemble(kernels, pair, problem, grid, parts, failing, solver, t0, t1) -> S
     run = start_run(prob, ctrl, kernels, grid, t0, t1)
     run.counters[:] = 0.0
     mon = run.mon
-    per_agent = (0, 2, 3, 4, 6, 9, 10)  # sig, envelope, peak, peak_t, diag, integrals, previous
+    per_agent = ("signals", "envelope", "peak", "peak_t", "diag", "integrals", "previous")
     filled = grid.size
     for i, part in parts.items():
         run.out[:, part.own] = part.saved
         run.y[part.own] = part.run.y[part.own]
         run.fy[part.own] = part.run.fy[part.own]
-        for k in per_agent:
-            mon[k][..., i] = part.run.mon[k][..., i]
+        for name in per_agent:
+            getattr(mon, name)[..., i] = getattr(part.run.mon, name)[..., i]
         run.counters += part.run.counters
         filled = min(filled, int(part.run.st[_solver.ST_GRID]))
     steps = [int(part.run.st[_solver.ST_STEPS]) for part in parts.values()]
@@ -360,7 +364,7 @@ def _assemble(kernels, pair, problem, grid, parts, failing, solver, t0, t1) -> S
     run.st[_solver.ST_STEPS] = max(steps)
     run.st[_solver.ST_REJECTED] = sum(int(part.run.st[_solver.ST_REJECTED]) for part in parts.values())
     if failing is not None:
-        mon[7][:] = parts[failing].run.mon[7]  # info: the failing follower (I_AGENT) and the evidence
+        mon.info[:] = parts[failing].run.mon.info  # the failing follower (I_AGENT) and the evidence
     else:
         run.st[_solver.ST_T] = t1
         run.st[_solver.ST_STATUS] = _solver.SUCCESS

@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 import time
 from dataclasses import asdict, dataclass, replace
+from typing import Any
 
 import numba
 import numpy as np
@@ -31,6 +32,7 @@ from ._monitor import (
     INTEGRAL_ROWS,
     NON_FINITE,
     T_LAST,
+    Monitor,
     Status,
 )
 from ._solver import METHODS, STEP_CONTROLS
@@ -41,8 +43,6 @@ __all__ = ["SolverOptions", "simulate"]
 
 # Plant signals whose extrema over every accepted step the solver keeps.
 EXTREMA_SIGNALS = ("dx", "u", "uF")
-# Entries of the watch tuple that every run of a batch shares (the signal rows it reads).
-SHARED_WATCH = (1, 5, 8)
 # The output step of ``simulate`` and of scenario files when none is given (s).
 DEFAULT_SAVEAT = 0.01
 # A run whose smallest alpha-dot denominator fell below this passed near a singular point.
@@ -233,9 +233,10 @@ def simulate(
     if sampled:
         sampler = pack_sampler(implementation, problem, controller, grid, t0, t1)
         run.p = (*run.p, sampler)
+        run.sampler = sampler
         # The extrema are those of the held input from the first sample on, not of u(t0) unsampled.
-        run.mon[2][0] = 0.0
-        run.mon[3][:] = 0.0
+        run.mon.envelope[0] = 0.0
+        run.mon.peak[:] = 0.0
         held = (run.y, run.fy, run.st, t1, 0, grid, run.out, run.p, tab, solver.rtol, solver.atol,
                 int(solver.max_steps), solver.max_abs_state, run.counters, run.mon)  # fmt: skip
         # A call with no samples compiles the sample loop, so the compile time is reported apart.
@@ -443,10 +444,11 @@ class _Run:
     y: np.ndarray
     fy: np.ndarray
     counters: np.ndarray
-    mon: tuple
+    mon: Monitor
     st: np.ndarray
     out: np.ndarray
     finite: bool
+    sampler: Any = None  # a digital run's packed sampler (also the last entry of ``p``)
 
 
 def start_run(
@@ -483,8 +485,8 @@ def start_run(
     integrand_rows = np.array([names.index("dx"), names.index("u")], dtype=np.int64)
     previous = np.ascontiguousarray(sig[integrand_rows])
     integrals = np.zeros((INTEGRAL_ROWS, n))
-    mon = (sig, track, envelope, peak, np.full_like(peak, t0), np.int64(sing_row), diag, info,
-           integrand_rows, integrals, previous)  # fmt: skip
+    mon = Monitor(sig, track, envelope, peak, np.full_like(peak, t0), np.int64(sing_row), diag, info,
+                  integrand_rows, integrals, previous)  # fmt: skip
     st = np.array([t0, 0.0, 0.0, 0.0, 0.0, 0.0, 1e-4])
     out = np.full((grid.size, y.size), np.nan)
     if grid[0] == t0:
@@ -511,7 +513,7 @@ class _Done:
 def finish_run(kernels, controller: Controller, problem: Problem, grid, run: _Run, solver: SolverOptions) -> _Done:
     """Signals on the saved grid, the extrema over every accepted step, the named status."""
     n = problem.n
-    t_out, states, signals = derived_signals(kernels, controller, n, grid, run.out, run.st, run.p)
+    t_out, states, signals = derived_signals(kernels, controller, n, grid, run.out, run.st, run.p, run.sampler)
     sig, track, envelope, peak, peak_t, sing_row, diag, info, _, integrals, _ = run.mon
     names = signal_names(controller)
     n_saved = t_out.size
@@ -562,16 +564,16 @@ def finish_run(kernels, controller: Controller, problem: Problem, grid, run: _Ru
     return _Done(t_out, states, signals, extrema, status, message, stats)
 
 
-def derived_signals(kernels, controller: Controller, n: int, grid, out, st, p) -> tuple:
+def derived_signals(kernels, controller: Controller, n: int, grid, out, st, p, sampler=None) -> tuple:
     """(times, states, signals) of one solve: the saved states up to where it stopped, and every
     named signal computed from them by the same compiled function as the right-hand side (in a
-    sampled run, from the values held at each output time, plus ``x_measured`` and ``v_measured``)."""
+    sampled run, from the values held at each output time, plus ``x_measured`` and ``v_measured``);
+    ``sampler``: a digital run's packed sampler, None for the continuous loop."""
     n_saved = int(st[_solver.ST_GRID])
     t_out, states = grid[:n_saved], out[:n_saved]
     names = signal_names(controller)
     signals_arr = np.zeros((n_saved, len(names), n))
     counters = np.zeros(1 + len(controller.counter_names))
-    sampler = p[3] if len(p) == 4 else None
     if sampler is not None:
         # The held values are recorded up to the last sample taken; the grid ends no later.
         n_saved = min(n_saved, int(sampler.progress[1]))
