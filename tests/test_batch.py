@@ -26,7 +26,21 @@ def test_batch_runs_match_single_runs_and_keep_their_order():
     assert batch.rows[2]["fault.omega"] == 1.2
 
 
+def test_batch_stops_a_run_that_escapes_and_finishes_the_others():
+    # a_31 < 0: follower 3 escapes at t = 1.83 s (the plant module of every other case-1 test).
+    problem, controller = mascot.case1(), mascot.paper_controller()
+    variations = [{"agents.a1": [1.5, 1.5, -1.5, 1.5]}, {}]
+    batch = simulate_batch(problem, controller, variations, t1=2.0, keep_results=True)
+    assert [row["status"] for row in batch.rows] == ["escaped", "success"]
+    assert [row["failing_agent"] for row in batch.rows] == [3, 0]
+    assert 1.8 < batch.rows[0]["t_final"] < 1.85 and batch.rows[1]["t_final"] == 2.0
+    single = mascot.simulate(*apply_variation(problem, controller, variations[0]), t1=2.0)
+    np.testing.assert_array_equal(batch.results[0].states, single.states)
+
+
+@pytest.mark.slow
 def test_batch_stops_each_run_on_its_own():
+    """Runs that hold different Nussbaum functions share one compiled batch (their union)."""
     problem, controller = mascot.case1(), mascot.paper_controller()
     variations = [{}, {"controller.nussbaum": mascot.nussbaum("kappa2sin")}]
     batch = simulate_batch(problem, controller, variations, t1=2.0)

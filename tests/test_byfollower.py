@@ -134,6 +134,7 @@ verify = "all"
 """
 
 
+@pytest.mark.slow
 def test_a_sweep_solved_by_follower_gives_the_classes_of_the_whole_network_solve(tmp_path):
     split = loads_sweep(SMALL + 'solve = "by_follower"\n')
     whole = loads_sweep(SMALL)
@@ -173,6 +174,7 @@ def test_a_run_is_the_same_alone_or_in_a_group_whatever_its_checkpoints(monkeypa
         assert alone.results[0].extrema.integrals["iae"].tolist() == in_group.extrema.integrals["iae"].tolist()
 
 
+@pytest.mark.slow
 def test_a_follower_that_escapes_stops_everyone_who_hears_it():
     # x' = x^2 on a chain L -> 1 -> 2 -> 3 without control: follower 1 (x0 = 1) escapes at
     # t = 1, before 2 and 3 would (at 2 and 5 s); 2 ends with it and still feeds 3.

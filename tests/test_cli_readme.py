@@ -52,6 +52,7 @@ def test_docs_tuning_example_reads_as_stated():
     assert [o.name for o in tuning.objectives] == ["tracking_rate"] and tuning.sampler == "tpe"
 
 
+@pytest.mark.slow
 def test_docs_scenario_example_loads_and_runs():
     import mascot
     from mascot.scenario import loads_scenario
@@ -69,7 +70,13 @@ def test_readme_quick_start_commands_match_ci():
     quick = text.split("## Quick start", 1)[1].split("```", 2)[1]
     assert "mascot reproduce --out out" in quick
     assert "python -m pytest" in quick
-    assert "python -m pytest" in (ROOT / ".ci" / "run").read_text()
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert "python -m pytest " in ci and "python -m pytest -m slow" in ci  # CI runs both tiers
+    import tomllib
+
+    pytest_options = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]
+    assert "-m 'not slow'" in pytest_options["addopts"]  # the README's command is the default tier
+    assert any(marker.startswith("slow:") for marker in pytest_options["markers"])
 
 
 def test_run_writes_every_artefact(tmp_path, capsys):

@@ -223,6 +223,7 @@ def test_compare_takes_a_new_scheme_by_its_key(tmp_path):
     assert list(out.glob("*.png"))
 
 
+@pytest.mark.slow
 def test_a_sweep_puts_a_gain_of_the_new_scheme_on_a_grid(tmp_path):
     import pandas as pd
 

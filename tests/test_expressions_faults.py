@@ -89,9 +89,12 @@ def test_fault_pieces():
             compile_expression("0.1 + 0.05*cos(t)", ("t",)),
             onset=1.0,
         ),
-        LossOfEffectiveness(compile_expression("1 - 0.5*exp(-0.5*t)", ("t",)), onset=0.5),
-        Bias(compile_expression("0.1*sin(2*t)", ("t",))),
-        Saturation(100.0, onset=0.2),
+        # Each schedule is a plant module of its own (about 15 s of compile): one in the default tier.
+        pytest.param(
+            LossOfEffectiveness(compile_expression("1 - 0.5*exp(-0.5*t)", ("t",)), onset=0.5), marks=pytest.mark.slow
+        ),
+        pytest.param(Bias(compile_expression("0.1*sin(2*t)", ("t",))), marks=pytest.mark.slow),
+        pytest.param(Saturation(100.0, onset=0.2), marks=pytest.mark.slow),
     ],
     ids=["tv-dead-zone", "loss-of-effectiveness", "bias", "saturation"],
 )
@@ -103,6 +106,7 @@ def test_compiled_fault_schedule_matches_the_python_actuator(actuator):
     assert r.stats["cached_on_disk"]
 
 
+@pytest.mark.slow
 def test_time_varying_dead_zone_tracks():
     dz = DeadZone(compile_expression("1.5 + 0.5*sin(t)", ("t",)), 0.3, 0.1, onset=2.0)
     r = mascot.simulate(replace(mascot.case1(), actuator=dz), mascot.paper_controller(), t1=30.0, saveat=0.05)

@@ -33,6 +33,7 @@ def plain(case1):
     return mascot.simulate(case1, FILTERED, t1=T1, implementation=Implementation(sample_period=1e-4))
 
 
+@pytest.mark.slow
 def test_hold_converges_to_the_continuous_run_at_least_linearly(case1):
     reference = mascot.simulate(case1, FILTERED, t1=T1, solver=TIGHT)
     errors = []

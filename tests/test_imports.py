@@ -97,7 +97,7 @@ def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
 
 def test_the_graph_builder_sees_lazy_imports_and_finds_a_cycle():
     graph = import_graph()
-    assert "mascot.simulation._plant" in graph["mascot.simulation._engine"]  # imported inside a function
+    assert "mascot.plotting.figures" in graph["mascot.simulation.result"]  # imported inside a method
     assert "mascot.simulation.result" not in graph["mascot.plotting.figures"]  # under TYPE_CHECKING only
     assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
 

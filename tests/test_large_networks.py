@@ -6,6 +6,7 @@ import math
 from dataclasses import replace
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -24,6 +25,7 @@ def tree_problem(n: int, seed: int = 0) -> mascot.Problem:
     return replace(mascot.case1(), agents=agents, graph=mascot.Graph.random_digraph(n, seed=seed), name=f"net{n}")
 
 
+@pytest.mark.slow
 def test_parallel_kernel_gives_the_states_of_the_serial_one():
     problem, controller = tree_problem(160), mascot.paper_controller()
     parallel = mascot.simulate(problem, controller, t1=0.03)

@@ -46,6 +46,7 @@ def tree():
     return single, multi, reference
 
 
+@pytest.mark.slow
 def test_multirate_is_as_accurate_as_single_rate_with_fewer_evaluations(tree):
     single, multi, reference = tree
     assert single.success and multi.success and reference.success
@@ -59,6 +60,7 @@ def test_multirate_is_as_accurate_as_single_rate_with_fewer_evaluations(tree):
     assert multi.stats["rejected_steps"] == 0
 
 
+@pytest.mark.slow
 def test_multirate_output_grid_is_complete_and_as_close_to_the_reference(tree):
     single, multi, reference = tree
     np.testing.assert_array_equal(multi.t, reference.t)
@@ -71,6 +73,7 @@ def _relative(values, reference_values):
     return np.max(np.abs(values / reference_values - 1.0))
 
 
+@pytest.mark.slow
 def test_multirate_extrema_are_taken_over_every_follower_step(tree):
     single, multi, reference = tree
     for name in ("u", "dx"):
@@ -95,6 +98,7 @@ def test_multirate_on_a_graph_with_cycles_and_several_neighbours():
     assert multi.success and _errors(multi, reference) <= _errors(single, reference)
 
 
+@pytest.mark.slow
 def test_multirate_case1_and_scheme2_agree_with_single_rate():
     problem = mascot.case1()
     for controller, t1 in ((mascot.paper_controller(), 30.0), (mascot.paper_controller("filtered"), 30.0),
@@ -188,6 +192,7 @@ def test_the_subset_right_hand_side_is_the_full_one_on_its_followers(controller)
         np.testing.assert_array_equal(part_sig[:, agents], full_sig[:, agents])
 
 
+@pytest.mark.slow
 @settings(max_examples=12, deadline=None)
 @given(st.integers(2, 12), st.integers(0, 10_000), st.integers(0, 12))
 def test_multirate_converges_on_random_graphs(n, seed, extra):

@@ -5,6 +5,7 @@ import math
 
 import numba
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -38,6 +39,7 @@ def _problem(f):
     return mascot.Problem(agents, mascot.Graph.chain(2), mascot.Leader.constant(0.3))
 
 
+@pytest.mark.slow
 def test_disk_cache_and_in_memory_paths_give_the_same_trajectory(tmp_path, monkeypatch):
     monkeypatch.setenv("MASCOT_CACHE_DIR", str(tmp_path))
 
@@ -136,6 +138,7 @@ def _build(problem, controller):
     return result, new
 
 
+@pytest.mark.slow
 def test_rhs_is_lean_where_it_can_be_and_counted_where_it_allocates(tmp_path, monkeypatch):
     monkeypatch.setenv("MASCOT_CACHE_DIR", str(tmp_path))
 

@@ -178,6 +178,7 @@ def test_a_scalar_x0_with_a_count_gives_count_agents():
     assert again.problem.n == 12
 
 
+@pytest.mark.slow
 def test_a_scenario_without_fault_and_with_scheme2_runs(tmp_path):
     data = variant("fault", DELETE)
     data["controller"] = {"scheme": "scheme2", "c1": 2.0, "c2": 4.0, "l2": 50.0, "kappa": 1.0}
@@ -232,6 +233,7 @@ def test_base_scenario_is_valid_and_fills_defaults():
     assert loads_scenario(sc.to_toml()).settings == sc.settings
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name, case", [("case1", mascot.case1), ("case2", mascot.case2)])
 def test_shipped_case_files_reproduce_the_builtin_cases_exactly(name, case):
     sc = builtin_scenario(name)

@@ -21,6 +21,7 @@ def test_case1_reproduces_the_paper(case1_exact):
     assert r.stats["alpha_dot_failures"] == 0
 
 
+@pytest.mark.slow
 def test_case1_matches_the_independent_reference(case1_exact):
     ref = reference_simulate(mascot.case1(), mascot.paper_controller(), 30.0, t_eval=case1_exact.t[::10])
     assert ref.status == 0
@@ -36,6 +37,7 @@ def test_case2_converges_and_its_input_is_large(case2_exact):
     assert np.all(np.isfinite(r.u)) and np.abs(r.u).max() > 1e4
 
 
+@pytest.mark.slow
 def test_case2_matches_the_reference_over_the_transient():
     r = mascot.simulate(mascot.case2(), mascot.paper_controller(), t1=8.0, saveat=0.05)
     ref = reference_simulate(mascot.case2(), mascot.paper_controller(), 8.0, t_eval=r.t)
@@ -145,6 +147,7 @@ def test_saveat_array_and_statistics():
     assert r.stats["compile_time_s"] >= 0 and r.stats["solve_time_s"] > 0
 
 
+@pytest.mark.slow
 def test_kappa_cos_sqrt_nussbaum_tracks_case1():
     from dataclasses import replace
 
@@ -154,6 +157,7 @@ def test_kappa_cos_sqrt_nussbaum_tracks_case1():
     assert np.all(max_error_after(r, t_start=10.0) < 0.02)
 
 
+@pytest.mark.slow
 def test_an_escaping_run_stops_with_status_and_keeps_its_trajectory():
     """With N = k^2 sin k on Case 1 follower 4 escapes at t = 0.376 s: say so, keep the rest."""
     from dataclasses import replace
@@ -175,13 +179,13 @@ def test_fault_free_actuator_tracks():
     assert r.success and np.all(max_error_after(r, t_start=10.0) < 0.02)
 
 
+def _heterogeneous_damping(x, v):
+    # Module-level and plain (no closure): its compiled module is cached on disk.
+    return -np.array([1.0, 2.0, 0.5]) * x
+
+
 def test_user_defined_heterogeneous_problem_on_a_star():
-    gain = np.array([1.0, 2.0, 0.5])
-
-    def f(x, v):
-        return -gain * x
-
-    agents = mascot.Agents(x0=[0.1, -0.2, 0.3], v0=0.0, a1=[1.0, 1.0, -1.0], a2=2.0, f=f)
+    agents = mascot.Agents(x0=[0.1, -0.2, 0.3], v0=0.0, a1=[1.0, 1.0, -1.0], a2=2.0, f=_heterogeneous_damping)
     problem = mascot.Problem(agents, mascot.Graph.star(3), mascot.Leader.constant(0.5), name="star")
     r = mascot.simulate(problem, mascot.paper_controller(), t1=10.0)
     assert r.success and np.abs(r.dx[-1]).max() < 0.05

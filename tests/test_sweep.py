@@ -193,6 +193,7 @@ def test_outcome_classes():
     assert not moved["converged"] and moved["outcome"] == "inconclusive" and moved["reference_outcome"] == "bounded"
 
 
+@pytest.mark.slow
 def test_a_verified_sweep_has_converged_and_outcome_columns(tmp_path):
     text = SMALL.replace("t1 = 1.0", "t1 = 1.0\nverify = 6\nverify_seed = 1")
     out = tmp_path / "verified"
@@ -264,6 +265,7 @@ def test_a_folder_of_another_sweep_is_refused(tmp_path):
         run_sweep(loads_sweep(SMALL.replace("t1 = 1.0", "t1 = 0.5")), out, workers=1, progress=False)
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_gives_the_same_table(tmp_path, small_reference):
     pytest.importorskip("distributed")
     out = tmp_path / "dask"
@@ -288,6 +290,7 @@ def interrupted_reference(tmp_path_factory):
     return spec, read_table(folder / "ref")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_a_sweep_stopped_by_a_signal_resumes_to_the_uninterrupted_table(tmp_path, interrupted_reference, signum):
     spec, reference = interrupted_reference
@@ -313,6 +316,7 @@ def test_a_sweep_stopped_by_a_signal_resumes_to_the_uninterrupted_table(tmp_path
     pd.testing.assert_frame_equal(read_table(out), reference)
 
 
+@pytest.mark.slow
 def test_a_sigkilled_sweep_leaves_no_process_and_resumes_to_the_uninterrupted_table(tmp_path, interrupted_reference):
     psutil = pytest.importorskip("psutil")
     spec, reference = interrupted_reference

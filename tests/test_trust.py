@@ -139,6 +139,7 @@ def test_healthy_runs_keep_their_alpha_dot_denominator_away_from_zero(case1_tigh
     assert case1_tight.extrema.min_denominator.shape == (4,)
 
 
+@pytest.mark.slow
 def test_batch_rows_name_the_failing_agent_and_the_denominator():
     problem, controller = _singular_problem()
     batch = mascot.simulate_batch(problem, controller, [{}, {"agents.a2": [2.0]}], t1=1.0)

@@ -252,6 +252,7 @@ def _start_and_wait(spec: Path, out: Path, told: int, **popen):
     return command, process
 
 
+@pytest.mark.slow
 def test_a_sigkilled_tuning_resumes_with_no_trial_lost_or_repeated(tmp_path, longer_reference):
     psutil = pytest.importorskip("psutil")
     spec, reference = longer_reference
@@ -289,6 +290,7 @@ def _asked_without_all_parameters(out: Path) -> list[int]:
     return [t.number for t in study.get_trials(deepcopy=False) if len(t.params) < 2]
 
 
+@pytest.mark.slow
 def test_a_tuning_stopped_by_sigterm_exits_143_and_resumes_to_the_same_table(tmp_path, longer_reference):
     spec, reference = longer_reference
     out = tmp_path / "tune"
@@ -314,6 +316,7 @@ def test_the_cli_tunes_and_reports(tmp_path, capsys):
     assert "objective[0].metric: unknown option 'nope'" in err and err.count("\n") == 1
 
 
+@pytest.mark.slow
 def test_dask_workers_give_the_same_trials(tmp_path, small_tuned):
     pytest.importorskip("distributed")
     _, out, _ = small_tuned

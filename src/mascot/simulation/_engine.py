@@ -14,10 +14,7 @@ from ..control.base import Controller
 from ..interface import PLANT_SIGNALS, Plant
 from ..problem.faults import NonlinearActuator, nonlinear_classes, pieces_per_agent, schedule_for
 from ..problem.problem import Problem
-
-# Scratch rows of the plant layer: f, g, delta1, delta2, x', g + delta2, u, leader (3 rows), and
-# per edge the neighbours' x and v.
-WORK_ROWS = 12
+from ._plant import WORK_ROWS, plant_kernels
 
 
 def pack_plant(problem: Problem) -> Plant:
@@ -63,7 +60,6 @@ def kernels_for(problem: Problem, controller: Controller, *, kernel=None, n_q: i
     The argument types of a call of the pair's right-hand side go along (computed only when the
     module is first made), so that the lean build is tried for them (``plant_kernels``).
     """
-    from ._plant import plant_kernels
 
     def rhs_types() -> tuple:
         y = initial_state(problem, controller)

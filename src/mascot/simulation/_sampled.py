@@ -20,6 +20,12 @@ import math
 import numpy as np
 from numba import njit
 
+from .._compiled import leader_eval
+from ..interface import Env
+from ._generated import advance_held, controller_kernel, nussbaum, rhs_held
+from ._monitor import DIVERGED, RUNNING, SUCCESS, classify_failure
+from ._solver import ST_STATUS
+
 STREAM_X, STREAM_V, STREAM_LOSS = 1, 2, 3
 # The logarithmic quantiser maps |v| below this to 0 (its levels there are not normal float64s).
 LOG_FLOOR = 1e-300
@@ -92,7 +98,7 @@ def measure_and_communicate(k, tk, y, plant, S):
         S.xm[i] = quantise(x, S.qm_kind, S.q_x)
         S.vm[i] = quantise(v, S.qm_kind, S.q_v)
     slot = k % S.depth
-    xd, xd1, xd2 = leader_eval(tk, plant.leader)  # noqa: F821 (a global of the generated module)
+    xd, xd1, xd2 = leader_eval(tk, plant.leader)
     S.buf_lead[slot, 0] = quantise(xd, S.qm_kind, S.q_net)
     S.buf_lead[slot, 1] = quantise(xd1, S.qm_kind, S.q_net)
     S.buf_lead[slot, 2] = quantise(xd2, S.qm_kind, S.q_net)
@@ -147,7 +153,7 @@ def run_sampled(y, fy, st, t1, k_stop, grid, out, p, tab, rtol, atol, max_steps,
     integrand_rows = mon.integrand_rows
     previous = mon.previous
     period = S.period
-    status = RUNNING  # noqa: F821
+    status = RUNNING
     finished = False
     gr = S.progress[1]
     for k in range(S.progress[0], min(S.n_samples, k_stop)):
@@ -157,8 +163,8 @@ def run_sampled(y, fy, st, t1, k_stop, grid, out, p, tab, rtol, atol, max_steps,
         if last:
             t_next = t1
         measure_and_communicate(k, tk, y, plant, S)
-        env = Env(S.xm, S.vm, S.zeros, S.zeros, S.lead, nussbaum, S.x_nb, S.v_nb, plant.followers)  # noqa: F821
-        controller_kernel(tk, y[ps:], plant, env, q, S.dyc, S.u_raw, S.sigc, counters)  # noqa: F821
+        env = Env(S.xm, S.vm, S.zeros, S.zeros, S.lead, nussbaum, S.x_nb, S.v_nb, plant.followers)
+        controller_kernel(tk, y[ps:], plant, env, q, S.dyc, S.u_raw, S.sigc, counters)
         for i in range(n):
             u = S.u_raw[i]
             if S.rate[i] > 0.0:
@@ -184,17 +190,17 @@ def run_sampled(y, fy, st, t1, k_stop, grid, out, p, tab, rtol, atol, max_steps,
                     out[gr, j] = y[j]
             gr += 1
         # Restart at t_k with the new u: its derivative, and the integrands' values after the jump.
-        rhs_held(tk, y[:span], p, fy[:span], sig, counters)  # noqa: F821
+        rhs_held(tk, y[:span], p, fy[:span], sig, counters)
         for i in range(n):
             previous[0, i] = abs(sig[integrand_rows[0], i])
             previous[1, i] = sig[integrand_rows[1], i]
-        st[ST_STATUS] = RUNNING  # noqa: F821
-        advance_held(y[:span], fy[:span], st, t_next, t_next, grid, out, p, tab, rtol, atol, max_steps, max_abs,  # noqa: F821
+        st[ST_STATUS] = RUNNING
+        advance_held(y[:span], fy[:span], st, t_next, t_next, grid, out, p, tab, rtol, atol, max_steps, max_abs,
                      counters, mon)  # fmt: skip
-        status = int(st[ST_STATUS])  # noqa: F821
+        status = int(st[ST_STATUS])
         S.progress[0] = k + 1
         S.progress[1] = gr
-        if status != SUCCESS:  # noqa: F821
+        if status != SUCCESS:
             break
         # The controller's update from t_k to t_k+1 (Euler; with "hold", only its sampled blocks).
         bad = False
@@ -204,16 +210,16 @@ def run_sampled(y, fy, st, t1, k_stop, grid, out, p, tab, rtol, atol, max_steps,
             if not (abs(y[ps + j]) <= max_abs):
                 bad = True
         if bad:
-            rhs_held(t_next, y[:span], p, fy[:span], sig, counters)  # noqa: F821
-            status = classify_failure(DIVERGED, t_next, y, fy, mon)  # noqa: F821
-            st[ST_STATUS] = status  # noqa: F821
+            rhs_held(t_next, y[:span], p, fy[:span], sig, counters)
+            status = classify_failure(DIVERGED, t_next, y, fy, mon)
+            st[ST_STATUS] = status
             break
         if last:
             finished = True
             break
-    if status == SUCCESS and not finished:  # noqa: F821
-        status = RUNNING  # noqa: F821  (paused at k_stop, not at t1)
-        st[ST_STATUS] = RUNNING  # noqa: F821
+    if status == SUCCESS and not finished:
+        status = RUNNING  # paused at k_stop, not at t1
+        st[ST_STATUS] = RUNNING
     return status
 
 
@@ -232,4 +238,4 @@ def derive_held(times, states, p, signals, derivatives, counters):
         for e in range(S.x_nb.size):
             S.x_nb[e] = S.rec_x_nb[g, e]
             S.v_nb[e] = S.rec_v_nb[g, e]
-        rhs_held(times[g], states[g], p, derivatives[g], signals[g], counters)  # noqa: F821
+        rhs_held(times[g], states[g], p, derivatives[g], signals[g], counters)
