@@ -57,3 +57,36 @@ def test_signal_units_is_a_read_only_table_that_prints_iterates_and_serialises()
         SIGNAL_UNITS["u"] = ("input", "N")
     with pytest.raises(TypeError, match="SIGNAL_UNITS is read-only"):
         SIGNAL_UNITS.update(u=("input", "N"))
+
+
+def test_public_helpers_that_no_other_default_test_calls(tmp_path):
+    """Each public function of the package is called in the default tier; these here, briefly."""
+    from pathlib import Path
+
+    import numpy as np
+
+    from mascot import cases, problem
+    from mascot.analysis import describe_metric, h_spectrum
+    from mascot.scenario import builtin_scenario
+    from mascot.testing.reference import reference_alpha
+    from mascot.tuning import load_tuning
+
+    mixed = cases.case2_mixed()
+    assert mixed.agents.a2[0] < 0 and mixed.agents.a1[2] < 0  # a_12 < 0, a_31 < 0
+    dz = cases.paper_dead_zone()
+    assert (dz.omega, dz.b_right, dz.b_left) == (1.5, 0.3, 0.1)
+    assert np.all(problem.zero_disturbance(np.linspace(0.0, 1.0, 3)) == 0.0)
+    assert describe_metric("max_abs_dx_after_10s").startswith("max |x_i - x_d| for t >= 10 s")
+    assert describe_metric("no such") == "no such"
+    # Case 1's H = L + B is lower triangular: its eigenvalues are its diagonal.
+    case1 = mascot.case1()
+    spectrum = h_spectrum(case1.graph)
+    assert np.allclose(np.sort(spectrum.real), np.sort(np.diag(case1.graph.H)))
+    shipped = Path(mascot.__file__).parent / "scenarios" / "tune-case1-bounded.toml"
+    assert load_tuning(shipped).evaluation.runs >= 1
+    controller = mascot.paper_controller()
+    y0 = mascot.simulation._engine.initial_state(case1, controller)
+    assert reference_alpha(case1, controller, 0.0, y0).shape == (4,)
+    scenario = mascot.with_overrides(builtin_scenario("case1"), simulation__t1=0.2)
+    report = mascot.run_scenario(scenario, tmp_path, progress=False)
+    assert report["status"] == "success" and (tmp_path / "metrics.json").exists()

@@ -125,6 +125,7 @@ def test_a_kernel_that_loops_over_every_follower_gives_the_same_multirate_run():
     assert abs(r.stats["t_final"] - 1.0) < 1e-3
 
 
+@pytest.mark.slow
 def test_multirate_names_divergence_escape_and_singularity():
     r = _open_loop([1.0, 0.5], _linear, t1=20.0, max_abs_state=1e6, multirate=True)
     assert r.status == "diverged" and r.stats["failing_agent"] == 1, r.message

@@ -190,6 +190,7 @@ def _printed_unit(text: str) -> float:
     return float(Decimal(1).scaleb(Decimal(text).as_tuple().exponent))
 
 
+@pytest.mark.slow
 def test_reproduce_prints_case2_numbers_that_a_tighter_run_confirms(tmp_path):
     from mascot.cli import REPRODUCE_ATOL, REPRODUCE_RTOL, run_scenario, with_overrides
     from mascot.scenario import builtin_scenario
