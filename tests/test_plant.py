@@ -172,3 +172,18 @@ def test_the_paper_cases_and_shipped_scenarios_run_the_lean_right_hand_side():
     for problem, controller, implementation in runs:
         result = mascot.simulate(problem, controller, t1=0.05, implementation=implementation)
         assert result.stats["lean_rhs"], problem.name
+
+
+def test_a_generated_module_is_written_once_so_its_compile_cache_stays_valid(tmp_path):
+    """numba stamps its cache entries with the source file's mtime: a second process writing the
+    same module again must leave the file (and so what the first one compiled) alone."""
+    import os
+
+    path = tmp_path / "mascot_plant_x.py"
+    _plant._write_once(path, "A = 1\n")
+    os.utime(path, ns=(1_000_000_000, 1_000_000_000))
+    _plant._write_once(path, "A = 1\n")  # what a concurrent process does with the same text
+    assert path.stat().st_mtime_ns == 1_000_000_000 and path.read_text() == "A = 1\n"
+    _plant._write_once(path, "A = 2\n")  # a different text replaces the file
+    assert path.read_text() == "A = 2\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mascot_plant_x.py"]  # no temporary left

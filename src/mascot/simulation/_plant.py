@@ -605,6 +605,24 @@ def _in_memory(
                         namespace["advance_follower"])  # fmt: skip
 
 
+def _write_once(path: Path, text: str) -> None:
+    """Write a generated module so that concurrent processes never see half a file and never
+    rewrite a whole one: numba's cache entries are stamped with the source file's modification
+    time, so a second writer replacing an identical file would void what the first compiled."""
+    tmp = path.with_suffix(f".{os.getpid()}.{threading.get_ident()}.tmp")
+    tmp.write_text(text)
+    try:
+        os.link(tmp, path)  # atomic, and refused when another process wrote the file first
+    except FileExistsError:
+        if path.read_text() != text:  # not ours (a name clash of the content hash, or a stale file)
+            os.replace(tmp, path)
+            return
+    except OSError:
+        os.replace(tmp, path)  # a file system without hard links
+        return
+    tmp.unlink()
+
+
 def _on_disk(
     sources: list[str],
     location: tuple[str, str],
@@ -658,9 +676,7 @@ def _on_disk(
         folder.mkdir(parents=True, exist_ok=True)
         path = folder / f"{name}.py"
         if not path.exists() or path.read_text() != text:
-            tmp = path.with_suffix(f".{os.getpid()}.tmp")
-            tmp.write_text(text)
-            os.replace(tmp, path)  # atomic, so concurrent processes never see half a file
+            _write_once(path, text)
         spec = importlib.util.spec_from_file_location(name, path)
         if spec is None or spec.loader is None:
             raise OSError(f"cannot import the generated module {path}")
