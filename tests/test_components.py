@@ -212,6 +212,7 @@ def test_a_new_leader_form_is_read_by_its_own_signature():
         loads_scenario(text.replace("slope = 0.05", 'slope = "steep"'), source="ramp.toml")
 
 
+@pytest.mark.slow
 def test_compare_takes_a_new_scheme_by_its_key(tmp_path):
     out = tmp_path / "cmp"
     code = cli.main(

@@ -294,12 +294,22 @@ def test_a_user_scenario_named_like_a_paper_case_gets_no_paper_figure_numbers(tm
     assert (tmp_path / "o" / "summary.md").read_text().startswith("# case2")
 
 
-def test_python_hook_needs_allow_python(tmp_path, capsys):
-    data = variant("agents.g", {"python": "mascot.cases.paper:case1_g"})
+def _hook_scenario(tmp_path):
     path = tmp_path / "hook.toml"
-    path.write_text(tomli_w.dumps(data))
+    path.write_text(tomli_w.dumps(variant("agents.g", {"python": "mascot.cases.paper:case1_g"})))
+    return path
+
+
+def test_python_hook_needs_allow_python(tmp_path, capsys):
+    path = _hook_scenario(tmp_path)
     assert main(["run", str(path), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
     assert "--allow-python" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_python_hook_runs_with_allow_python(tmp_path):
+    # A plant module of its own (the hook's g with BASE's f): compiled in the slow tier.
+    path = _hook_scenario(tmp_path)
     assert main(["run", str(path), "--out", str(tmp_path / "o"), "--no-progress", "--allow-python"]) == 0
 
 

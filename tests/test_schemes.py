@@ -72,6 +72,7 @@ def test_scheme2_with_published_parameters_stops_with_a_status_on_case2():
     assert np.all(np.isfinite(r.x)) and r.attrs["note"].startswith("Scheme 2 is a reconstruction")
 
 
+@pytest.mark.slow
 def test_wrong_sign_baseline_fails_where_scheme1_succeeds():
     problem = case1_mixed()
     good = mascot.simulate(problem, mascot.paper_controller(), t1=30.0, saveat=0.05)

@@ -10,6 +10,7 @@ import numpy as np
 from ..control import FixedGain, Scheme1, Scheme2
 from ..control.base import Controller
 from ..problem import Agents, DeadZone, Graph, Leader, Problem, zero_disturbance, zero_drift
+from ..problem.expressions import compile_expression
 from ..registry import CONTROLLERS
 
 __all__ = [
@@ -71,6 +72,18 @@ def case1_delta1(t):
 def case1_delta2(t):
     """Delta_i2 = 0.01 cos t."""
     return 0.01 * np.cos(t)
+
+
+# The shipped case1.toml writes these four as expressions. Compiled from the expressions' source
+# (the same arithmetic, so the same numbers), the paper's Case 1 in Python and its scenario file
+# make one compiled plant module, not two.
+for _func, _text, _args in (
+    (case1_f, "x*exp(-1.5*x)", ("x", "v")),
+    (case1_g, "0.3*sin(x)*cos(v)", ("x", "v")),
+    (case1_delta1, "0.01*sin(t)", ("t",)),
+    (case1_delta2, "0.01*cos(t)", ("t",)),
+):
+    _func.__mascot_source__ = compile_expression(_text, _args).__mascot_source__  # type: ignore[union-attr]
 
 
 def ship_g(x, v):
