@@ -27,8 +27,8 @@ def pytest_configure(config):
         return
     start = time.perf_counter()
     script = Path(__file__).with_name("_warm.py")
-    parts = [subprocess.Popen([sys.executable, str(script), part], stdout=subprocess.DEVNULL,
-                              stderr=subprocess.PIPE, text=True) for part in ("a", "b")]  # fmt: skip
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    parts = [subprocess.Popen([sys.executable, str(script), part], **quiet) for part in ("a", "b")]
     failed = [part.args[-1] for part in parts if part.wait() != 0]
     # A failure here is left to the tests, which report it where it belongs.
     note = f" (part {', '.join(failed)} failed: the tests will say why)" if failed else ""

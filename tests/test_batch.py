@@ -61,3 +61,16 @@ def test_batch_rejects_bad_variations():
         simulate_batch(problem, controller, [{"fault.onset": 1.0}], t1=1.0)
     with pytest.raises(ValueError, match=r"^chunk_size: expected a positive integer"):
         simulate_batch(problem, controller, [{}], t1=1.0, chunk_size=0)
+
+
+def test_every_entry_point_records_the_same_attributes():
+    from mascot.simulation.byfollower import simulate_by_follower
+
+    problem, controller = mascot.case1(), mascot.paper_controller()
+    solver = mascot.SolverOptions(method="DOP853", rtol=1e-7)
+    single = mascot.simulate(problem, controller, t1=0.2, solver=solver)
+    (batched,) = simulate_batch(problem, controller, [{}], t1=0.2, solver=solver, keep_results=True).results
+    (split,) = simulate_by_follower(problem, controller, [{}], t1=0.2, solver=solver, keep_results=True).results
+    assert batched.attrs == single.attrs
+    assert split.attrs == {**single.attrs, "solve": "by_follower"}
+    assert single.attrs["t1"] == 0.2 and single.attrs["solver_method"] == "DOP853"

@@ -28,6 +28,7 @@ from .simulate import (
     _Run,
     check_call,
     finish_run,
+    run_attrs,
     simulate,
     start_run,
 )
@@ -238,7 +239,7 @@ def simulate_batch(
                 ),
                 solver,
             )  # fmt: skip
-            attrs = {"problem": problem.name, **pairs[r][1].describe()}
+            attrs = run_attrs(problem, pairs[r][1], float(t0), float(t1), solver)
             result = SimulationResult(done.t, done.signals, done.states, done.status, done.message, done.stats, attrs,
                                       done.extrema)  # fmt: skip
             rows.append(_row(first + r, chunk[r], result, pairs[r][1]))

@@ -36,7 +36,7 @@ from ._monitor import D_LAST, NON_FINITE, PER_RUN
 from .batch import BatchResult, _row, apply_variation, check_same_structure
 from .implementation import Implementation
 from .result import SimulationResult
-from .simulate import SolverOptions, _grid, _Run, check_call, finish_run, multirate_arrays, start_run
+from .simulate import SolverOptions, _grid, _Run, check_call, finish_run, multirate_arrays, run_attrs, start_run
 
 __all__ = ["simulate_by_follower", "follower_order", "sharing_groups"]
 
@@ -370,6 +370,6 @@ def _assemble(kernels, pair, problem, grid, parts, failing, solver, t0, t1) -> S
         run.st[_solver.ST_STATUS] = _solver.SUCCESS
     done = finish_run(kernels, ctrl, problem, grid, run, solver)
     done.stats["follower_steps"] = [int(parts[i].run.st[_solver.ST_STEPS]) for i in sorted(parts)]
-    attrs = {"problem": problem.name, **ctrl.describe(), "solve": "by_follower"}
+    attrs = run_attrs(problem, ctrl, float(t0), float(t1), solver, metadata={"solve": "by_follower"})
     return SimulationResult(done.t, done.signals, done.states, done.status, done.message, done.stats, attrs,
                             done.extrema)  # fmt: skip

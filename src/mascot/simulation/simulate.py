@@ -301,15 +301,7 @@ def simulate(
         "lean_rhs": kernels.lean,
         "solve_time_s": solve_time,
     }
-    attrs = {
-        "problem": problem.name,
-        **controller.describe(),
-        "t0": t0,
-        "t1": t1,
-        **{f"solver_{k}": v for k, v in asdict(solver).items()},
-        **implementation.describe(),
-        **(metadata or {}),
-    }
+    attrs = run_attrs(problem, controller, t0, t1, solver, implementation, metadata)
     result = SimulationResult(
         done.t, done.signals, done.states, done.status, done.message, stats, attrs, done.extrema, sampled=record
     )
@@ -609,6 +601,28 @@ def sampled_record(sampler, problem: Problem, done) -> SampledData:
         sampler.due.copy(),
         sampler.arrived.copy(),
     )
+
+
+def run_attrs(
+    problem: Problem,
+    controller: Controller,
+    t0: float,
+    t1: float,
+    solver: SolverOptions,
+    implementation: Implementation | None = None,
+    metadata: dict | None = None,
+) -> dict:
+    """``result.attrs`` of every entry point: problem and controller, horizon, solver options,
+    the implementation's settings (none for the ideal loop) and the caller's metadata."""
+    return {
+        "problem": problem.name,
+        **controller.describe(),
+        "t0": t0,
+        "t1": t1,
+        **{f"solver_{k}": v for k, v in asdict(solver).items()},
+        **(implementation.describe() if implementation is not None else {}),
+        **(metadata or {}),
+    }
 
 
 def status_message(
