@@ -16,6 +16,8 @@ The numbers depend on the machine as well as the code (libm picks its FMA varian
 compiles for the host CPU), so ``golden.json`` keeps one table of hashes per machine signature
 (CPU name, NumPy, numba and llvmlite versions). On a machine without a table the comparison says
 so instead of failing; ``--base`` compares two commits on the same machine and always applies.
+The base's worktree is kept in the temporary folder (``mascot-golden-<sha>``) and reused by the
+next ``--base`` of that commit; ``git worktree remove`` it when done.
 """
 
 from __future__ import annotations
