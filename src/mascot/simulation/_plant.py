@@ -72,11 +72,6 @@ def _header(kernel_module: str, kernel_name: str, nussbaum_imports: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-# The closed loop: plant terms, the controller kernel, the actuator, and every signal row.
-# ``LEAN``: compiled without numba's reference counting (``_nrt=False``). rhs holds no array past
-# its call, so counting the references of the 30-odd arrays it receives (an atomic increment and
-# decrement each, per call) buys nothing; it was a third of the time of an evaluation. Code that
-# allocates an array cannot compile so, and gets the counted build (``plant_kernels``).
 # The right-hand-side family (``rhs``, ``rhs_subset``, ``rhs_held``) from one prologue and one
 # epilogue. The plant layer's scratch rows of ``work``: f, g, delta1, delta2, x', g + delta2 ...
 _PROLOGUE_STATES = """\
