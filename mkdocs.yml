@@ -30,6 +30,7 @@ nav:
       - Comparing schemes: guide/comparison.md
       - Studies at scale: guide/sweeps.md
       - Digital and networked controllers: guide/implementation.md
+      - Solvers and what combines: guide/solvers.md
       - Tuning gains: guide/tuning.md
       - Writing your own controller: guide/own-controller.md
   - Findings:

@@ -26,13 +26,14 @@ from numba import njit
 from scaling import problem_of
 
 import mascot
-from mascot.simulation import _solver
 from mascot.simulation._engine import initial_state, kernels_for, pack, start_filters
+from mascot.simulation._solver import Network
+from mascot.simulation.numerics.tableaux import tableau
 
-A = _solver.tableau("RK45").a
-B = _solver.tableau("RK45").b
-C = _solver.tableau("RK45").c
-E = _solver.tableau("RK45").e
+A = tableau("RK45").a
+B = tableau("RK45").b
+C = tableau("RK45").c
+E = tableau("RK45").e
 
 
 @njit
@@ -121,7 +122,7 @@ def measure(n: int, t1: float) -> dict:
     fy = np.empty_like(y)
     counters = np.zeros(1 + len(controller.counter_names))
     kernels.rhs(0.0, y, p, fy, np.empty((0, 0)), counters)
-    h = kernels.initial_step(0.0, y, fy, p, 1e-6, 1e-9, 4, t1, counters)
+    h = kernels.initial_step(Network(p, counters), 0.0, y, fy, 1e-6, 1e-9, 4, t1)
     layout = controller.layout(n)
     agent_of = np.array([i % n for i in range(2 * n)] + [layout.label(j, n)[0] for j in range(y.size - 2 * n)])
     limiter = np.zeros(n, dtype=np.int64)

@@ -88,6 +88,19 @@ def test_multirate_extrema_are_taken_over_every_follower_step(tree):
         assert error < 1e-2 and error <= _relative(single.extrema.integrals[key], exact), key
 
 
+def test_multirate_takes_the_pi_step_control():
+    """The macro step follows the tableau's step control: PI (beta 0.04) on a graph with cycles is
+    as accurate as single-rate PI at the same tolerance (measured: 2.1e-4 against 7.8e-3)."""
+    problem = network(24, mascot.Graph.random_digraph(24, seed=2))
+    controller = mascot.paper_controller()
+    pi = mascot.SolverOptions(step_control="PI")
+    multi = mascot.simulate(problem, controller, t1=0.5, solver=replace(pi, multirate=True))
+    single = mascot.simulate(problem, controller, t1=0.5, solver=pi)
+    reference = mascot.simulate(problem, controller, t1=0.5, solver=mascot.SolverOptions(rtol=1e-10, atol=1e-13))
+    assert multi.success and _errors(multi, reference) <= _errors(single, reference)
+    assert multi.stats["refined_follower_steps"] > 0
+
+
 def test_multirate_on_a_graph_with_cycles_and_several_neighbours():
     problem = network(24, mascot.Graph.random_digraph(24, seed=2))
     controller = mascot.paper_controller()
@@ -141,10 +154,8 @@ def test_multirate_names_divergence_escape_and_singularity():
 
 
 def test_multirate_refuses_what_it_does_not_do():
-    with pytest.raises(ValueError, match="multirate: the multirate scheme is built on RK45, not DOP853"):
+    with pytest.raises(ValueError, match="multirate: the multirate scheme is validated with RK45 only, not DOP853"):
         mascot.SolverOptions(multirate=True, method="DOP853")
-    with pytest.raises(ValueError, match="multirate: .*leave step_control = 'I'"):
-        mascot.SolverOptions(multirate=True, step_control="PI")
     with pytest.raises(TypeError, match="multirate: expected True or False"):
         mascot.SolverOptions(multirate=1)
     digital = mascot.Implementation(sample_period=1e-3)

@@ -191,22 +191,29 @@ def test_user_defined_heterogeneous_problem_on_a_star():
     assert r.success and np.abs(r.dx[-1]).max() < 0.05
 
 
-def test_dop853_coefficients_are_scipys():
-    """mascot keeps its own copy of DOP853's tableau and interpolant: the same numbers as SciPy's."""
+def test_tableaux_are_scipys():
+    """mascot keeps its own copy of both tableaux and their interpolants: the same numbers as SciPy's."""
+    from scipy.integrate import RK45
     from scipy.integrate._ivp import dop853_coefficients as scipy_dop853
 
-    from mascot.simulation import _dop853
+    from mascot.simulation.numerics import tableaux as ours
 
     s = scipy_dop853.N_STAGES
     pairs = [
-        (_dop853.A, scipy_dop853.A[:s, :s]),
-        (_dop853.B, scipy_dop853.B),
-        (_dop853.C, scipy_dop853.C[:s]),
-        (_dop853.E3, scipy_dop853.E3),
-        (_dop853.E5, scipy_dop853.E5),
-        (_dop853.A_EXTRA, scipy_dop853.A[s + 1 :]),
-        (_dop853.C_EXTRA, scipy_dop853.C[s + 1 :]),
-        (_dop853.D, scipy_dop853.D),
+        (ours.DOP853_A, scipy_dop853.A[:s, :s]),
+        (ours.DOP853_B, scipy_dop853.B),
+        (ours.DOP853_C, scipy_dop853.C[:s]),
+        (ours.DOP853_E3, scipy_dop853.E3),
+        (ours.DOP853_E5, scipy_dop853.E5),
+        (ours.DOP853_A_EXTRA, scipy_dop853.A[s + 1 :]),
+        (ours.DOP853_C_EXTRA, scipy_dop853.C[s + 1 :]),
+        (ours.DOP853_D, scipy_dop853.D),
+        (ours.RK45_A[:, :5], RK45.A),  # SciPy leaves out the last column (zeros)
+        (ours.RK45_A[:, 5], np.zeros(6)),
+        (ours.RK45_B, RK45.B),
+        (ours.RK45_C, RK45.C),
+        (ours.RK45_E, RK45.E),
+        (ours.RK45_P, RK45.P),
     ]
-    for ours, theirs in pairs:
-        np.testing.assert_array_equal(ours, theirs)
+    for ours_, theirs in pairs:
+        np.testing.assert_array_equal(ours_, theirs)

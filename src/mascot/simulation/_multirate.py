@@ -1,4 +1,4 @@
-"""Multirate Dormand-Prince 5(4): every follower steps with its own step size.
+"""Multirate Runge-Kutta (either tableau): every follower steps with its own step size.
 
 In a large network a few followers at a time need short steps and the rest could take far longer
 ones, but a single-rate solver steps every follower with the shortest. ``advance_multirate``
@@ -7,45 +7,48 @@ step of length H is taken by every follower; a follower whose own error norm (RM
 states, with SciPy's scale ``atol + rtol max(|y|, |y_new|)``) exceeds 1 is stepped again over two
 half steps, together with the followers that hear it (their stages used its rejected ones), and
 so on, halving, until each follower's own step passes. A follower outside the set being refined
-enters the refined steps through the 4th-order dense output (SciPy's RK45 interpolant) of its
-accepted step: its x and v, which is all a neighbour reads of it. H is set so that the 70 %
-quantile of the followers' errors at the top level is about 1 (SciPy's factors, 0.2 to 10); the
-other 30 % are refined. Every follower is at the same time at the end of each macro step, where
-the solve may pause, and where a run that stops partway through a macro step reports its time.
+enters the refined steps through the dense output of its accepted step (SciPy's 4th-order
+interpolant of RK45, DOP853's own 7th-order one): its x and v, which is all a neighbour reads of
+it. H is set so that the 70 % quantile of the followers' errors at the top level is about 1 (the
+tableau's step control, factors 0.2 to 10); the other 30 % are refined. Every follower is at
+the same time at the end of each macro step, where the solve may pause, and where a run that
+stops partway through a macro step reports its time.
 
 The extrema, the alpha-dot denominator and the escape watch of ``_monitor`` are folded per
 follower at each of its accepted steps (``record_agents``), and the output grid is filled per
-follower by the same cubic Hermite interpolation as ``_solver.advance``.
+follower by the same dense output as ``_solver.advance``.
 
-Like ``_solver.advance``, ``advance_multirate`` is compiled per plant by ``_plant.py`` with
-``rhs`` bound to the generated ``rhs_subset`` (the right-hand side of a set of followers).
+The steps are ``numerics``' ``rk_stages`` and ``error_norm`` over the refined followers' states
+gathered into one block, follower after follower; ``evaluate_multirate`` is what they read of the
+closed loop. ``_plant.py`` copies this module's functions into each generated module, with
+``rhs_subset`` (the right-hand side of a set of followers) bound.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
-from ._monitor import (  # noqa: F401  (read by the generated module)
-    DIVERGED,
-    MAX_STEPS,
-    RUNNING,
-    STEP_TOO_SMALL,
-    SUCCESS,
-    classify_failure,
-    record_agents,
-)
-from ._solver import (  # noqa: F401  (read by the generated module)
+from ._generated import rhs_subset
+from ._monitor import DIVERGED, MAX_STEPS, RUNNING, STEP_TOO_SMALL, SUCCESS, classify_failure, record_agents
+from .numerics.control import accepted_factor, exponent, smallest_step
+from .numerics.dense import FEED_ROWS, Feed, dop853_rows, feed_value, fill_grid, record_rows
+from .numerics.step import (
+    ST_ERR_PREVIOUS,
     ST_GRID,
     ST_H,
     ST_REJECTED,
     ST_STATUS,
     ST_STEPS,
     ST_T,
-    hermite,
-    smallest_step,
+    error_norm,
+    rk_stages,
+    take,
 )
+from .numerics.tableaux import DENSE_DOP853
 
 # Layout of the multirate statistics array.
 MR_EVALUATIONS, MR_DEEPEST = range(2)
@@ -54,50 +57,160 @@ MR_STATS = 2
 QUANTILE = 0.7
 MAX_LEVEL = 40
 
-# SciPy's RK45 dense output: y(t + x h) = y + h sum_j (K^T P)_j x^(j+1).
-DENSE_P = np.array(
-    [
-        [1, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
-        [0, 0, 0, 0],
-        [0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
-        [0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
-        [0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
-        [0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
-        [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
-    ]
-)
+
+class Layout(NamedTuple):
+    """Follower a's state indices ``own_idx[own_ptr[a]:own_ptr[a + 1]]`` (x, v, then its
+    controller's); the followers that hear a, ``child[child_ptr[a]:child_ptr[a + 1]]``; ``stats``
+    (``MR_*``) accumulates the follower evaluations and the deepest level reached."""
+
+    own_ptr: np.ndarray
+    own_idx: np.ndarray
+    child_ptr: np.ndarray
+    child: np.ndarray
+    stats: np.ndarray
 
 
-def advance_multirate(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, atol, max_steps, max_abs, counters,
-                      mon, mr):  # fmt: skip
-    """Integrate from st[ST_T] until t_end (or the first macro step past t_pause), multirate.
+class Refined(NamedTuple):
+    """The followers ``agents`` stepped together, ``needed`` (them, then the followers they hear
+    that are not stepped with them, read from ``feed``), their states ``states`` (the block, in
+    follower order); ``stage``, ``deriv``: full-length scratch of the right-hand side."""
 
-    Arguments as ``_solver.advance`` (``tab``: the RK45 ``Tableau``), and ``mr`` = (own_ptr,
-    own_idx, child_ptr, child, stats): follower a's state indices ``own_idx[own_ptr[a]:own_ptr[a
-    + 1]]``; the followers that hear a, ``child[child_ptr[a]:child_ptr[a + 1]]``; ``stats``
-    (``MR_*``) accumulates the follower evaluations and the deepest level reached.
-    ``st[ST_STEPS]`` counts macro steps, ``st[ST_REJECTED]`` follower steps that were refined.
-    """
-    own_ptr, own_idx, child_ptr, child, stats = mr
-    plant = p[0]
-    indptr = plant.indptr
-    indices = plant.indices
-    a = tab.a
-    b = tab.b
-    c = tab.c
-    e = tab.e
-    sig = mon.signals
-    n = plant.n
-    size = y.size
-    n_grid = grid.size
+    p: tuple
+    counters: np.ndarray
+    agents: np.ndarray
+    needed: np.ndarray
+    states: np.ndarray
+    n: int
+    feed: Feed
+    stage: np.ndarray
+    deriv: np.ndarray
+
+
+def evaluate_multirate(ctx, t, y, dy, sig):
+    stage = ctx.stage
+    states = ctx.states
+    for r in range(states.size):
+        stage[states[r]] = y[r]
+    for i in range(ctx.agents.size, ctx.needed.size):
+        j = ctx.needed[i]
+        stage[j] = feed_value(ctx.feed, j, t, 0)
+        stage[ctx.n + j] = feed_value(ctx.feed, j, t, 1)
+    rhs_subset(t, stage, ctx.p, ctx.deriv, sig, ctx.counters, ctx.agents, ctx.needed)
+    for r in range(states.size):
+        dy[r] = ctx.deriv[states[r]]
+
+
+@njit(cache=True)
+def _collect(level_agents, m, plant, layout, stamp, mark, heard, needed, states, offset):
+    """``needed`` (the stepped followers, then those they hear) and the block ``states`` with each
+    follower's start ``offset``; (nn, ns). Marks the stepped followers with ``stamp``."""
+    nn = 0
+    for i in range(m):
+        f = level_agents[i]
+        mark[f] = stamp
+        heard[f] = stamp
+        needed[nn] = f
+        nn += 1
+    for i in range(m):
+        f = level_agents[i]
+        for edge in range(plant.indptr[f], plant.indptr[f + 1]):
+            j = plant.indices[edge]
+            if heard[j] != stamp:
+                heard[j] = stamp
+                needed[nn] = j
+                nn += 1
+    ns = 0
+    for i in range(m):
+        f = level_agents[i]
+        offset[i] = ns
+        for q in range(layout.own_ptr[f], layout.own_ptr[f + 1]):
+            states[ns] = layout.own_idx[q]
+            ns += 1
+    offset[m] = ns
+    return nn, ns
+
+
+@njit(cache=True)
+def _split(level_agents, m, level, layout, stamp, err, refine, mark, act, accepted):
+    """Mark for refinement every stepped follower whose error exceeds 1 and those stepped with it
+    that hear one (their stages used its); the next level's followers into ``act[level + 1]``,
+    the accepted ones into ``accepted``; (n_refined, n_accepted)."""
+    for i in range(m):
+        refine[level_agents[i]] = stamp if err[i] > 1.0 else 0
+    for i in range(m):
+        f = level_agents[i]
+        if refine[f] == stamp:
+            for edge in range(layout.child_ptr[f], layout.child_ptr[f + 1]):
+                j = layout.child[edge]
+                if mark[j] == stamp and refine[j] != stamp:
+                    refine[j] = -stamp
+    n_ref = 0
+    n_acc = 0
+    for i in range(m):
+        f = level_agents[i]
+        if refine[f] == stamp or refine[f] == -stamp:
+            if level < MAX_LEVEL:
+                act[level + 1, n_ref] = f
+            n_ref += 1
+        else:
+            accepted[n_acc] = f
+            n_acc += 1
+    return n_ref, n_acc
+
+
+@njit(cache=True)
+def _take_accepted(stepped, accepted, offset, states, position, out, grid, gi, t0, hh, t_new, y_block, f_block,
+                   y_new, k, n_stages, dense, dense7, feed, y, fy, max_abs):  # fmt: skip
+    """The accepted followers' step into the full state, the output grid and the feed (their x
+    and v: the first two of a follower's states, see ``Layout``); whether one diverged."""
+    for i in range(stepped.size):
+        position[stepped[i]] = i
+    bad = False
+    for f in accepted:
+        a, b = offset[position[f]], offset[position[f] + 1]
+        f_new = k[n_stages, a:b]
+        gi[f] = fill_grid(out, states[a:b], grid, gi[f], t0, hh, t_new, y_block[a:b], f_block[a:b], y_new[a:b],
+                          f_new, dense[:, a:b], dense7)  # fmt: skip
+        feed.t[f] = t0
+        feed.h[f] = hh
+        record_rows(feed.c[f, 0], 0, y_block[a:b], k[:, a:b], dense[:, a:b], hh, dense7)
+        record_rows(feed.c[f, 1], 1, y_block[a:b], k[:, a:b], dense[:, a:b], hh, dense7)
+        bad = take(y_block[a:b], f_block[a:b], y_new[a:b], f_new, max_abs) or bad
+        for r in range(a, b):
+            y[states[r]] = y_block[r]
+            fy[states[r]] = f_block[r]
+    return bad
+
+
+@njit(cache=True)
+def _next_interval(level, second, t_start, t_stop):
+    """After an interval is done: the second half of the deepest unfinished level (0: the macro
+    step is done)."""
+    while level > 0 and second[level]:
+        level -= 1
+    if level > 0:
+        second[level] = True
+        t_start[level] = t_stop[level]
+        t_stop[level] = t_stop[level - 1]
+    return level
+
+
+@njit(cache=True)
+def _scratch(n, size, n_rows, dense_rows):
+    """The work arrays of ``advance_multirate`` for n followers and ``size`` states."""
     act = np.empty((MAX_LEVEL + 1, n), dtype=np.int64)
     count = np.zeros(MAX_LEVEL + 1, dtype=np.int64)
     t_start = np.empty(MAX_LEVEL + 1)
     t_stop = np.empty(MAX_LEVEL + 1)
     second = np.zeros(MAX_LEVEL + 1, dtype=np.bool_)
-    k = np.empty((7, size))
-    stage = np.empty(size)
+    k_buffer = np.empty(n_rows * size)
+    dense_buffer = np.empty(dense_rows * size)
+    yl = np.empty(size)
+    fl = np.empty(size)
     y_new = np.empty(size)
+    stage = np.empty(size)
+    sums = np.empty(size)
+    y_full = np.empty(size)
     err = np.empty(n)
     refine = np.zeros(n, dtype=np.int64)
     mark = np.full(n, -1, dtype=np.int64)
@@ -105,11 +218,37 @@ def advance_multirate(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, a
     needed = np.empty(n, dtype=np.int64)
     accepted = np.empty(n, dtype=np.int64)
     states = np.empty(size, dtype=np.int64)
+    offset = np.empty(n + 1, dtype=np.int64)
+    position = np.empty(n, dtype=np.int64)
+    return (act, count, t_start, t_stop, second, k_buffer, dense_buffer, yl, fl, y_new, stage,
+            sums, y_full, err, refine, mark, heard, needed, accepted, states, offset, position)  # fmt: skip
+
+
+def advance_multirate(net, y, fy, st, t_end, t_pause, grid, out, opts, mon, layout):
+    """Integrate from st[ST_T] until t_end (or the first macro step past t_pause), multirate.
+
+    Arguments as ``_solver.advance``, with ``net`` the ``Network`` (parameters, counters) and
+    ``layout`` the ``Layout`` of the followers' states. ``st[ST_STEPS]`` counts macro steps,
+    ``st[ST_REJECTED]`` follower steps that were refined.
+    """
+    plant = net.p[0]
+    n = plant.n
+    size = y.size
+    tab = opts.tab
+    n_stages = tab.b.size
+    dense7 = tab.dense_kind == DENSE_DOP853
+    n_rows = n_stages + 1 + tab.c_extra.size
+    (act, count, t_start, t_stop, second, k_buffer, dense_buffer, yl, fl, y_new, stage,
+     sums, y_full, err, refine, mark, heard, needed, accepted, states,
+     offset, position) = _scratch(n, size, n_rows, tab.d.shape[0] + 3)  # fmt: skip
     gi = np.full(n, int(st[ST_GRID]), dtype=np.int64)
-    dense_t = np.zeros(n)
-    dense_h = np.ones(n)
-    dense = np.zeros((n, 2, 5))
-    empty_sig = np.empty((0, 0))
+    # Each follower's last accepted step, for the followers that hear it (one step each).
+    feed = Feed(np.arange(n + 1), np.zeros(n), np.ones(n), np.zeros((n, 2, FEED_ROWS)), np.arange(n), dense7)
+    scratch_stage = np.empty(size)
+    scratch_deriv = np.empty(size)
+    no_sig = np.empty((0, 0))
+    expo = exponent(tab)
+    err_previous = st[ST_ERR_PREVIOUS]
     stamp = 0
     t = st[ST_T]
     h = st[ST_H]
@@ -123,7 +262,7 @@ def advance_multirate(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, a
             break
         if t > t_pause:
             break
-        if max_steps > 0 and steps >= max_steps:
+        if opts.max_steps > 0 and steps >= opts.max_steps:
             status = MAX_STEPS
             break
         min_step = smallest_step(t, t_end)
@@ -138,143 +277,50 @@ def advance_multirate(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, a
         t_start[0] = t
         t_stop[0] = t_end if t + h >= t_end else t + h
         while True:
-            # One RK45 step of the followers act[level, :m] over [t_start, t_stop].
+            # One step of the followers act[level, :m] over [t_start, t_stop], as one block.
             m = count[level]
             t0 = t_start[level]
             hh = t_stop[level] - t0
             t_new = t_stop[level]
             stamp += 1
-            nn = 0
-            for i in range(m):
-                f = act[level, i]
-                mark[f] = stamp
-                heard[f] = stamp
-                needed[nn] = f
-                nn += 1
-            # The followers they hear that are not stepped with them: x and v from dense output.
-            for i in range(m):
-                f = act[level, i]
-                for edge in range(indptr[f], indptr[f + 1]):
-                    j = indices[edge]
-                    if heard[j] != stamp:
-                        heard[j] = stamp
-                        needed[nn] = j
-                        nn += 1
-            # The states of the stepped followers (at the top level every state, in order).
-            ns = 0
-            if m == n:
-                for idx in range(size):
-                    states[idx] = idx
-                ns = size
-            else:
-                for i in range(m):
-                    f = act[level, i]
-                    for q in range(own_ptr[f], own_ptr[f + 1]):
-                        states[ns] = own_idx[q]
-                        ns += 1
+            nn, ns = _collect(act[level], m, plant, layout, stamp, mark, heard, needed, states, offset)
             for r in range(ns):
-                idx = states[r]
-                k[0, idx] = fy[idx]
-            for s in range(1, 7):
-                for r in range(ns):
-                    idx = states[r]
-                    acc = 0.0
-                    if s < 6:
-                        for j in range(s):
-                            acc += a[s, j] * k[j, idx]
-                    else:
-                        for j in range(6):
-                            acc += b[j] * k[j, idx]
-                    stage[idx] = y[idx] + hh * acc
-                ts = t0 + c[s] * hh if s < 6 else t_new
-                for i in range(m, nn):
-                    j = needed[i]
-                    theta = (ts - dense_t[j]) / dense_h[j]
-                    xj = dense[j, 0, 0]
-                    vj = dense[j, 1, 0]
-                    power = theta
-                    for r in range(4):
-                        xj += dense_h[j] * dense[j, 0, r + 1] * power
-                        vj += dense_h[j] * dense[j, 1, r + 1] * power
-                        power *= theta
-                    stage[j] = xj
-                    stage[n + j] = vj
-                rhs(ts, stage, p, k[s], sig if s == 6 else empty_sig, counters, act[level, :m], needed[:nn])
-            stats[MR_EVALUATIONS] += 6.0 * m
-            if level > stats[MR_DEEPEST]:
-                stats[MR_DEEPEST] = level
+                yl[r] = y[states[r]]
+                fl[r] = fy[states[r]]
+            k = k_buffer[: n_rows * ns].reshape((n_rows, ns))
+            ctx = Refined(net.p, net.counters, act[level, :m], needed[:nn], states[:ns], n, feed, scratch_stage,
+                          scratch_deriv)  # fmt: skip
+            rk_stages(ctx, t0, hh, t_new, yl[:ns], fl[:ns], k, y_new[:ns], stage[:ns], sums[:ns], tab, mon.signals,
+                      no_sig)  # fmt: skip
+            layout.stats[MR_EVALUATIONS] += float(n_stages * m)
+            if level > layout.stats[MR_DEEPEST]:
+                layout.stats[MR_DEEPEST] = level
             for i in range(m):
-                f = act[level, i]
-                total = 0.0
-                for q in range(own_ptr[f], own_ptr[f + 1]):
-                    idx = own_idx[q]
-                    y_new[idx] = stage[idx]
-                    acc = 0.0
-                    for j in range(7):
-                        acc += e[j] * k[j, idx]
-                    scale = atol + max(abs(y[idx]), abs(y_new[idx])) * rtol
-                    total += (hh * acc / scale) ** 2
-                value = math.sqrt(total / (own_ptr[f + 1] - own_ptr[f]))
+                a, b = offset[i], offset[i + 1]
+                value = error_norm(tab, k[:, a:b], yl[a:b], y_new[a:b], hh, opts.rtol, opts.atol, sums[a:b])
                 err[i] = value if value == value else math.inf
-                refine[f] = stamp if err[i] > 1.0 else 0
             if level == 0:
-                # The next macro step brings the QUANTILE of the top level's errors to about 1
-                # (err is not read again in this step, so it is sorted in place).
-                err[:m].sort()
-                q_err = err[min(n - 1, int(QUANTILE * n))]
-                factor = 10.0 if q_err == 0.0 else min(10.0, max(0.2, 0.9 * q_err**-0.2))
-                h_next = hh * factor
-            # The followers that hear a refined one are refined with it: their stages used its.
-            for i in range(m):
-                f = act[level, i]
-                if refine[f] == stamp:
-                    for edge in range(child_ptr[f], child_ptr[f + 1]):
-                        j = child[edge]
-                        if mark[j] == stamp and refine[j] != stamp:
-                            refine[j] = -stamp
-            n_ref = 0
-            n_acc = 0
-            for i in range(m):
-                f = act[level, i]
-                if refine[f] == stamp or refine[f] == -stamp:
-                    if level < MAX_LEVEL:
-                        act[level + 1, n_ref] = f
-                    n_ref += 1
-                else:
-                    accepted[n_acc] = f
-                    n_acc += 1
+                # The next macro step brings the QUANTILE of the top level's errors to about 1.
+                q_err = err[np.argsort(err[:m])[min(n - 1, int(QUANTILE * n))]]
+                h_next = hh * accepted_factor(q_err, err_previous, expo, tab.beta, False)
+                err_previous = max(q_err, 1e-4)
+            n_ref, n_acc = _split(act[level], m, level, layout, stamp, err, refine, mark, act, accepted)
             refined += n_ref
             if n_acc > 0:
+                for r in range(ns):
+                    y_full[states[r]] = y_new[r]
                 slot = np.searchsorted(grid, t_new)
-                status = record_agents(t_new, y_new, slot, mon, accepted, n_acc, False)
+                status = record_agents(t_new, y_full, slot, mon, accepted, n_acc, False)
                 if status != RUNNING:
                     break
-                bad = False
-                for i in range(n_acc):
-                    f = accepted[i]
-                    while gi[f] < n_grid and grid[gi[f]] <= t_new:
-                        h00, h10, h01, h11 = hermite((grid[gi[f]] - t0) / hh)
-                        for q in range(own_ptr[f], own_ptr[f + 1]):
-                            idx = own_idx[q]
-                            value = h00 * y[idx] + h10 * hh * fy[idx] + h01 * y_new[idx] + h11 * hh * k[6, idx]
-                            out[gi[f], idx] = value
-                        gi[f] += 1
-                    dense_t[f] = t0
-                    dense_h[f] = hh
-                    for r in range(2):
-                        idx = f if r == 0 else n + f
-                        dense[f, r, 0] = y[idx]
-                        for col in range(4):
-                            acc = 0.0
-                            for j in range(7):
-                                acc += k[j, idx] * DENSE_P[j, col]
-                            dense[f, r, col + 1] = acc
-                    for q in range(own_ptr[f], own_ptr[f + 1]):
-                        idx = own_idx[q]
-                        y[idx] = y_new[idx]
-                        fy[idx] = k[6, idx]
-                        if not (abs(y_new[idx]) <= max_abs):
-                            bad = True
+                dense = dense_buffer[: (tab.d.shape[0] + 3) * ns].reshape((tab.d.shape[0] + 3, ns))
+                if dense7:
+                    dop853_rows(ctx, t0, hh, yl[:ns], fl[:ns], y_new[:ns], k, dense, stage[:ns], sums[:ns], tab, no_sig)
+                    layout.stats[MR_EVALUATIONS] += float(tab.c_extra.size * m)
+                bad = _take_accepted(
+                    act[level, :m], accepted[:n_acc], offset, states, position, out, grid, gi, t0, hh, t_new, yl, fl,
+                    y_new, k, n_stages, dense, dense7, feed, y, fy, opts.max_abs,
+                )  # fmt: skip
                 if bad:
                     status = classify_failure(DIVERGED, t_new, y, fy, mon)
                     break
@@ -288,14 +334,9 @@ def advance_multirate(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, a
                 t_stop[level] = t0 + 0.5 * hh
                 second[level] = False
                 continue
-            # This interval is done: on to the second half of the deepest unfinished level.
-            while level > 0 and second[level]:
-                level -= 1
+            level = _next_interval(level, second, t_start, t_stop)
             if level == 0:
                 break
-            second[level] = True
-            t_start[level] = t_stop[level]
-            t_stop[level] = t_stop[level - 1]
         if status != RUNNING:
             break
         t = t_stop[0]
@@ -304,12 +345,10 @@ def advance_multirate(rhs, y, fy, st, t_end, t_pause, grid, out, p, tab, rtol, a
         h = h_next
     if status != RUNNING and status != SUCCESS:
         # Stopped partway through a macro step: the rows of the grid every follower has passed.
-        lowest = gi[0]
-        for i in range(n):
-            lowest = min(lowest, gi[i])
-        st[ST_GRID] = lowest
+        st[ST_GRID] = gi.min()
     st[ST_T] = t
     st[ST_H] = h
     st[ST_STATUS] = status
     st[ST_STEPS] = steps
     st[ST_REJECTED] = refined
+    st[ST_ERR_PREVIOUS] = err_previous

@@ -33,29 +33,99 @@ import numpy as np
 
 from .. import _compiled, interface
 from ..interface import PLANT_SIGNALS, Plant
-from . import _byfollower, _monitor, _multirate, _sampled, _solver
+from . import _byfollower, _generated, _monitor, _multirate, _sampled, _solver
+from .numerics import step
+from .numerics.control import initial_step
+from .numerics.dense import dop853_rows
+from .numerics.step import attempt, rk_stages
 
 PLANT_NAMES = ("f", "g", "delta1", "delta2", "actuator")
-# Every name a generated plant module reads from mascot, by module: the one list that writes the
-# module's imports, fills the in-memory namespace, and (with these modules' sources) keys the cache.
-_EXPORTS = (
+# The names the right-hand-side template and ``run_batch`` read from mascot; those of the loops
+# copied into the module are found in the loops' own globals (``_loop_exports``).
+_TEMPLATE_EXPORTS = (
     (_compiled, ("actuator_eval", "actuator_eval_row", "leader_eval")),
     (interface, ("Env", "Plant")),
-    (_monitor, ("Monitor", "classify_failure", "record_agents", "record_step")),
-    (_multirate, ("DENSE_P", "MAX_LEVEL", "MR_DEEPEST", "MR_EVALUATIONS", "QUANTILE")),
-    (_sampled, ("STREAM_LOSS", "STREAM_V", "STREAM_X", "normal01", "quantise", "uniform01")),
-    # Module-level integers (numba freezes them as constants) and the compiled step helpers.
-    (_solver, ("RUNNING", "SUCCESS", "DIVERGED", "STEP_TOO_SMALL", "MAX_STEPS", "ESCAPED", "SINGULAR", "ST_T",
-               "ST_H", "ST_GRID", "ST_STATUS", "ST_STEPS", "ST_REJECTED", "ST_ERR_PREVIOUS", "ERROR_DOP853",
-               "DENSE_DOP853", "hermite", "smallest_step")),
+    (_monitor, ("Monitor",)),
+    (_solver, ("Network", "whole")),
+    (step, ("ST_H", "StepOptions")),
+)
+# The loops whose source is copied into every generated module (see ``_loop_source``): the
+# functions that reach the closed loop through ``evaluate`` (one copy per kind of loop, named
+# with the kind's suffix), the kinds' own functions (inlined), and the loops of one kind.
+_GENERIC = (initial_step, rk_stages, attempt, dop853_rows, _solver.advance)
+_CALLED = (initial_step, _solver.advance)  # called from Python: not inlined
+_KINDS = (
+    ("", ("evaluate_network", "record_network", "finish_network"), _GENERIC),
+    ("_held", ("evaluate_held", "record_network", "finish_network"), _GENERIC[1:]),
+    ("_follower", ("evaluate_follower", "record_follower", "finish_follower"), _GENERIC),
+    ("_multirate", ("evaluate_multirate", "", ""), (rk_stages, dop853_rows)),
+)
+_HOOKS = (
+    _solver.evaluate_network, _solver.evaluate_held, _solver.record_network, _solver.finish_network,
+    _byfollower.evaluate_follower, _byfollower.record_follower, _byfollower.finish_follower,
+    _multirate.evaluate_multirate,
 )  # fmt: skip
-# Modules whose functions' source is copied into the generated module (see ``_solver_source``).
-_TRANSPLANTED = (_solver, _multirate, _byfollower, _sampled)
+_LOOPS = (
+    (_multirate.advance_multirate, "_multirate"),
+    (_sampled.measure_and_communicate, ""),
+    (_sampled.run_sampled, ""),
+    (_sampled.derive_held, ""),
+)
+_TRANSPLANTED = (*_GENERIC, *_HOOKS, *(loop for loop, _ in _LOOPS))
+
+
+def _free_names(func: Callable) -> set[str]:
+    """The global names ``func`` reads (names loaded but never bound in it)."""
+    tree = ast.parse(textwrap.dedent(inspect.getsource(func)))
+    bound = {a.arg for node in ast.walk(tree) if isinstance(node, ast.arguments) for a in node.args}
+    bound |= {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)}
+    loads = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load)}
+    return loads - bound
+
+
+def _loop_exports() -> list[tuple[types.ModuleType, tuple[str, ...]]]:
+    """(module, names) that the copied loops import from mascot: every global they read that is
+    neither a builtin, nor ``np``/``math``, nor defined in the generated module itself."""
+    generated = {f.__name__ for f in _TRANSPLANTED} | set(vars(_generated))
+    found: dict[str, tuple[types.ModuleType, object]] = {}
+    for func in _TRANSPLANTED:
+        module = sys.modules[func.__module__]
+        for name in sorted(_free_names(func)):
+            value = func.__globals__.get(name, getattr(builtins, name, None))
+            if name in generated or value is getattr(builtins, name, None) or value is np or value is math:
+                continue
+            if name in found and found[name][1] is not value:
+                raise RuntimeError(f"generated module: {name!r} means two things in the loops it copies")
+            found.setdefault(name, (module, value))
+    by_module: dict[types.ModuleType, list[str]] = {}
+    for name, (module, _) in sorted(found.items()):
+        by_module.setdefault(module, []).append(name)
+    return [(module, tuple(names)) for module, names in by_module.items()]
+
+
+_EXPORTS: tuple[tuple[types.ModuleType, tuple[str, ...]], ...] = (*_TEMPLATE_EXPORTS, *_loop_exports())
 
 
 def _exported_names() -> dict[str, object]:
     """{name: object} of ``_EXPORTS``, for a module compiled in memory."""
     return {name: getattr(module, name) for module, names in _EXPORTS for name in names}
+
+
+def _key_modules() -> set:
+    """The modules whose source a generated module's cache key includes: those it imports from,
+    and those of every compiled function those reach (numba's cache does not see their changes)."""
+    modules = {module for module, _ in _EXPORTS} | {sys.modules[f.__module__] for f in _TRANSPLANTED}
+    todo = [getattr(module, name) for module, names in _EXPORTS for name in names]
+    seen: set[int] = set()
+    while todo:
+        value = todo.pop()
+        func = getattr(value, "py_func", None)
+        if func is None or id(func) in seen:
+            continue
+        seen.add(id(func))
+        modules.add(sys.modules[func.__module__])
+        todo += [func.__globals__[name] for name in func.__code__.co_names if name in func.__globals__]
+    return modules
 
 
 def _header(kernel_module: str, kernel_name: str, nussbaum_imports: str) -> str:
@@ -282,14 +352,17 @@ def _batch_source(n_q: int) -> str:
     q = ", ".join(f"Q[{k}][r]" for k in range(n_q)) + ("," if n_q == 1 else "")
     return f"""
 @njit(parallel=True, cache=CACHE)
-def run_batch(PL, Q, W, Y, FY, ST, grid, OUT, tab, rtol, atol, order, max_steps, max_abs, C, t0, t1, M):
+def run_batch(PL, Q, W, Y, FY, ST, grid, OUT, tab, rtol, atol, max_steps, max_abs, C, t0, t1, M):
+    # The fields of StepOptions apart: numba's parallel loop cannot take a tuple holding the tableau.
     for r in prange(Y.shape[0]):
+        opts = StepOptions(tab, rtol, atol, max_steps, max_abs)
         p = ({plant}, ({q}), W[r])
         mon = Monitor(M.signals[r], M.track, M.envelope[r], M.peak[r], M.peak_t[r], M.singular_row, M.diag[r],
                       M.info[r], M.integrand_rows, M.integrals[r], M.previous[r])
+        net = Network(p, C[r])
         rhs(t0, Y[r], p, FY[r], np.empty((0, 0)), C[r])
-        ST[r, 1] = initial_step(t0, Y[r], FY[r], p, rtol, atol, order, t1 - t0, C[r])
-        advance(Y[r], FY[r], ST[r], t1, t1, grid, OUT[r], p, tab, rtol, atol, max_steps, max_abs, C[r], mon)
+        ST[r, ST_H] = initial_step(net, t0, Y[r], FY[r], rtol, atol, tab.error_order, t1 - t0)
+        advance(net, Y[r], FY[r], ST[r], t1, t1, grid, OUT[r], opts, mon, whole(Y.shape[1]))
 """
 
 
@@ -308,6 +381,7 @@ class PlantKernels(NamedTuple):
     advance_multirate: Callable
     rhs_subset: Callable
     advance_follower: Callable
+    initial_step_follower: Callable
 
 
 _LOCK = threading.Lock()
@@ -331,32 +405,33 @@ class _Renamed(ast.NodeTransformer):
         return node
 
 
-def _solver_source() -> str:
-    """``initial_step`` and ``advance`` without their ``rhs`` parameter, compiled with cache=CACHE;
-    ``advance_held`` (``advance`` over ``rhs_held``); the sample loop of ``_sampled``."""
+def _copied(func: Callable, name: str, renames: dict[str, str], flags: str = "") -> str:
+    """The source of ``func`` named ``name``, with the names ``renames`` maps replaced, compiled
+    with cache=CACHE (and ``flags``)."""
+    node = ast.parse(textwrap.dedent(inspect.getsource(func))).body[0]
+    assert isinstance(node, ast.FunctionDef)
+    node.name = name
+    node = _Renamed(renames).visit(node)
+    node.decorator_list = [ast.parse(f"njit(cache=CACHE{flags})", mode="eval").body]
+    return ast.unparse(node)
+
+
+def _loop_source() -> str:
+    """The loops of the generated module: per kind of loop (``_KINDS``) a copy of the functions
+    that reach the closed loop through ``evaluate``, ``record`` and ``finish`` with the kind's
+    own bound to those names (``advance``, ``advance_held``, ``advance_follower``, ...); the
+    kinds' functions, inlined where they are called; the multirate and sample loops."""
     parts = []
-    for func, name, rhs in (
-        (_solver.initial_step, "initial_step", "rhs"),
-        (_solver.advance, "advance", "rhs"),
-        (_solver.advance, "advance_held", "rhs_held"),
-        (_multirate.advance_multirate, "advance_multirate", "rhs_subset"),
-        (_byfollower.advance_follower, "advance_follower", "rhs_subset"),
-    ):
-        node = ast.parse(textwrap.dedent(inspect.getsource(func))).body[0]
-        assert isinstance(node, ast.FunctionDef) and node.args.args[0].arg == "rhs"
-        node.args.args = node.args.args[1:]
-        node.name = name
-        node = _Renamed({"rhs": rhs}).visit(node)
-        node.decorator_list = [ast.parse("njit(cache=CACHE)", mode="eval").body]
-        parts.append(ast.unparse(node))
-    neighbours = (_byfollower.feed_value, _byfollower.feed_neighbours)
-    for loop in (*neighbours, _sampled.measure_and_communicate, _sampled.run_sampled, _sampled.derive_held):
-        node = ast.parse(textwrap.dedent(inspect.getsource(loop))).body[0]
-        assert isinstance(node, ast.FunctionDef)
-        # The neighbour interpolant is read at every stage of a follower's solve: inlined there.
-        flags = ', inline="always"' if loop in neighbours else ""
-        node.decorator_list = [ast.parse(f"njit(cache=CACHE{flags})", mode="eval").body]
-        parts.append(ast.unparse(node))
+    for suffix, hooks, generic in _KINDS:
+        renames = {func.__name__: func.__name__ + suffix for func in _GENERIC}
+        renames.update({slot: hook for slot, hook in zip(("evaluate", "record", "finish"), hooks, strict=True) if hook})
+        # The trial step and its stages inlined into the loop: a call per stage passing a dozen
+        # arrays costs their reference counts (measured: 1.55 against 1.21 of a hand-written loop).
+        parts += [_copied(func, func.__name__ + suffix, renames, "" if func in _CALLED else ', inline="always"')
+                  for func in generic]  # fmt: skip
+    parts += [_copied(func, func.__name__, {}, ', inline="always"') for func in _HOOKS]
+    for loop, suffix in _LOOPS:
+        parts.append(_copied(loop, loop.__name__, {func.__name__: func.__name__ + suffix for func in _GENERIC}))
     return "\n\n\n".join(parts) + "\n"
 
 
@@ -590,14 +665,14 @@ def _in_memory(
         if not isinstance(func, numba.core.registry.CPUDispatcher):
             func = numba.njit(getattr(func, "py_func", func))
         namespace[f"plant_{name}"] = func
-    text = _nussbaum_source(nussbaums) + _template(nonlinear) + "\n\n" + _solver_source() + _batch_source(n_q)
+    text = _nussbaum_source(nussbaums) + _template(nonlinear) + "\n\n" + _loop_source() + _batch_source(n_q)
     exec(compile(text, "<mascot plant>", "exec"), namespace)
     names = ("rhs", "derive", "initial_step", "advance")
     rhs, derive, initial_step, advance = (namespace[k] for k in names)
     sampled = (namespace["run_sampled"], namespace["derive_held"])
     batch, multirate = namespace["run_batch"], (namespace["advance_multirate"], namespace["rhs_subset"])
     return PlantKernels(rhs, derive, initial_step, advance, False, batch, *sampled, False, *multirate,
-                        namespace["advance_follower"])  # fmt: skip
+                        namespace["advance_follower"], namespace["initial_step_follower"])  # fmt: skip
 
 
 def _write_once(path: Path, text: str) -> None:
@@ -639,7 +714,7 @@ def _on_disk(
     if lean is None:
         lean = inline and "fx[:] = plant_f(" not in template and "gx[:] = plant_g(" not in template
     body = "\n\n\n".join([*sources, *elementwise]) + "\n\n" + _nussbaum_source(nussbaums) + template + "\n\n"
-    body += _solver_source()
+    body += _loop_source()
     body += _batch_source(n_q)
     imports = "\n".join(
         f"from {module} import {name} as nussbaum_{cls.code}"
@@ -658,7 +733,7 @@ def _on_disk(
     digest = hashlib.sha256()
     digest.update(text.encode())
     # numba's cache does not see changes in imported code, so their sources enter the name.
-    modules = {module for module, _ in _EXPORTS} | set(_TRANSPLANTED) | {sys.modules[location[0]]}
+    modules = _key_modules() | {sys.modules[location[0]]}
     modules |= {sys.modules[m] for m, _ in places}
     modules |= {sys.modules[cls.__module__] for cls in nonlinear}
     for module in sorted(modules, key=lambda m: m.__name__):
@@ -682,6 +757,7 @@ def _on_disk(
     return PlantKernels(
         module.rhs, module.derive, module.initial_step, module.advance, inline, module.run_batch, module.run_sampled,
         module.derive_held, lean, module.advance_multirate, module.rhs_subset, module.advance_follower,
+        module.initial_step_follower,
     )  # fmt: skip
 
 

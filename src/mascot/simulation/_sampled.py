@@ -24,7 +24,8 @@ from .._compiled import leader_eval
 from ..interface import Env
 from ._generated import advance_held, controller_kernel, nussbaum, rhs_held
 from ._monitor import DIVERGED, RUNNING, SUCCESS, classify_failure
-from ._solver import ST_STATUS
+from ._solver import Network, whole
+from .numerics.step import ST_STATUS
 
 STREAM_X, STREAM_V, STREAM_LOSS = 1, 2, 3
 # The logarithmic quantiser maps |v| below this to 0 (its levels there are not normal float64s).
@@ -139,10 +140,11 @@ def measure_and_communicate(k, tk, y, plant, S):
                     S.lead[r, e - n_edges] = S.buf_lead[ms, r]
 
 
-def run_sampled(y, fy, st, t1, k_stop, grid, out, p, tab, rtol, atol, max_steps, max_abs, counters, mon):
+def run_sampled(y, fy, st, t1, k_stop, grid, out, p, opts, counters, mon):
     """Samples S.progress[0] to k_stop - 1: measure, communicate, run the controller, hold u, integrate.
 
-    Returns RUNNING when it paused at k_stop (call again to resume), else the final status.
+    ``opts``: the ``StepOptions`` of the solves between samples. Returns RUNNING when it paused at
+    k_stop (call again to resume), else the final status.
     """
     plant, q, work, S = p
     n = plant.n
@@ -156,6 +158,8 @@ def run_sampled(y, fy, st, t1, k_stop, grid, out, p, tab, rtol, atol, max_steps,
     status = RUNNING
     finished = False
     gr = S.progress[1]
+    net = Network(p, counters)
+    block = whole(span)
     for k in range(S.progress[0], min(S.n_samples, k_stop)):
         tk = S.t0 + k * period
         t_next = S.t0 + (k + 1) * period
@@ -195,8 +199,7 @@ def run_sampled(y, fy, st, t1, k_stop, grid, out, p, tab, rtol, atol, max_steps,
             previous[0, i] = abs(sig[integrand_rows[0], i])
             previous[1, i] = sig[integrand_rows[1], i]
         st[ST_STATUS] = RUNNING
-        advance_held(y[:span], fy[:span], st, t_next, t_next, grid, out, p, tab, rtol, atol, max_steps, max_abs,
-                     counters, mon)  # fmt: skip
+        advance_held(net, y[:span], fy[:span], st, t_next, t_next, grid, out, opts, mon, block)
         status = int(st[ST_STATUS])
         S.progress[0] = k + 1
         S.progress[1] = gr
@@ -207,7 +210,7 @@ def run_sampled(y, fy, st, t1, k_stop, grid, out, p, tab, rtol, atol, max_steps,
         for j in range(size - ps):
             if S.euler or S.discrete[j]:
                 y[ps + j] += period * S.dyc[j]
-            if not (abs(y[ps + j]) <= max_abs):
+            if not (abs(y[ps + j]) <= opts.max_abs):
                 bad = True
         if bad:
             rhs_held(t_next, y[:span], p, fy[:span], sig, counters)

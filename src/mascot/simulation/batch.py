@@ -17,10 +17,10 @@ from ..analysis.metrics import tracking_metrics
 from ..control.base import Controller
 from ..interface import Plant
 from ..problem.problem import Problem
-from . import _solver
 from ._engine import kernels_for, schedule
 from ._monitor import NON_FINITE, run_of, stacked
 from .implementation import Implementation
+from .numerics.step import ST_STATUS, ST_T
 from .result import SimulationResult
 from .simulate import (
     SolverOptions,
@@ -179,7 +179,7 @@ def simulate_batch(
     if int(chunk_size) != chunk_size or chunk_size < 1:
         raise ValueError(f"chunk_size: expected a positive integer, got {chunk_size!r}")
     grid = _grid(float(t0), float(t1), saveat)
-    tab = _solver.tableau(solver.method, solver.step_control)
+    opts = solver.step_options()
     rows: list[dict] = []
     results: list[SimulationResult] | None = [] if keep_results else None
     kernels = None
@@ -214,18 +214,15 @@ def simulate_batch(
         counters = np.ascontiguousarray(np.stack([r.counters for r in runs]))
         finite = np.array([r.finite for r in runs])
         # A run that starts non-finite takes no step (its horizon is empty).
-        st[~finite, _solver.ST_T] = t1
+        st[~finite, ST_T] = t1
         mon = stacked([r.mon for r in runs])
         # Runs differ in cost by orders of magnitude: hand them out one at a time, not in blocks.
         with numba.parallel_chunksize(1):
-            kernels.run_batch(
-                plant, q, work, y, fy, st, grid, out, tab, solver.rtol, solver.atol, tab.error_order,
-                int(solver.max_steps), solver.max_abs_state, counters, float(t0), float(t1), mon,
-            )  # fmt: skip
+            kernels.run_batch(plant, q, work, y, fy, st, grid, out, *opts, counters, float(t0), float(t1), mon)
         for r, run in enumerate(runs):
             if not run.finite:
-                st[r, _solver.ST_T] = t0
-                st[r, _solver.ST_STATUS] = NON_FINITE
+                st[r, ST_T] = t0
+                st[r, ST_STATUS] = NON_FINITE
             done = finish_run(
                 kernels,
                 pairs[r][1],

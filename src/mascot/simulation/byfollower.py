@@ -30,11 +30,15 @@ import numpy as np
 
 from ..control.base import Controller
 from ..problem.problem import Problem
-from . import _byfollower, _solver
+from . import _byfollower
 from ._engine import initial_state, kernels_for
-from ._monitor import D_LAST, NON_FINITE, PER_RUN
+from ._monitor import D_LAST, NON_FINITE, PER_RUN, RUNNING, SUCCESS
+from ._solver import Block
 from .batch import BatchResult, _row, apply_variation, check_same_structure
 from .implementation import Implementation
+from .numerics.dense import FEED_ROWS, Feed
+from .numerics.step import ST_GRID, ST_H, ST_REJECTED, ST_STATUS, ST_STEPS, ST_T
+from .numerics.tableaux import DENSE_DOP853
 from .result import SimulationResult
 from .simulate import SolverOptions, _grid, _Run, check_call, finish_run, multirate_arrays, run_attrs, start_run
 
@@ -124,11 +128,11 @@ class _Solve:
 
     @property
     def t(self) -> float:
-        return float(self.run.st[_solver.ST_T])
+        return float(self.run.st[ST_T])
 
     @property
     def code(self) -> int:
-        return int(self.run.st[_solver.ST_STATUS])
+        return int(self.run.st[ST_STATUS])
 
 
 def simulate_by_follower(
@@ -185,7 +189,7 @@ def simulate_by_follower(
     upstream = _upstream(problem)
     order = follower_order(problem)
     grid = _grid(float(t0), float(t1), saveat)
-    tab = _solver.tableau(solver.method, solver.step_control)
+    opts = solver.step_options()
     pairs = [apply_variation(problem, controller, v) for v in variations]
     for variation, (prob, _) in zip(variations, pairs, strict=True):
         check_same_structure(problem, prob, variation)
@@ -210,55 +214,47 @@ def simulate_by_follower(
         whole = t_end == t1
         prob, ctrl = pairs[r]
         feeds = [solves[(int(j), keys[r][int(j)], t1)] for j in heard[i]]
-        for feed in feeds:
-            t_end = min(t_end, feed.t)
+        for heard_solve in feeds:
+            t_end = min(t_end, heard_solve.t)
         own = own_idx[own_ptr[i] : own_ptr[i + 1]]
         full = solves.get((i, keys[r][i], t1))
-        cursor = np.zeros(len(feeds), dtype=np.int64)  # set below: each feed's first step
         resumed = full is not None and bool(full.checkpoints) and full.checkpoints[0][0] <= t_end
+        feed = _feed(feeds, opts.tab.dense_kind == DENSE_DOP853)
         if full is not None and resumed:
             run, cursor = _resume(full, t_end, grid)
+            feed = feed._replace(cursor=cursor)
         else:
             run = start_run(prob, ctrl, kernels, grid, t0, t1)
             run.counters[:] = 0.0
-            run.st[_solver.ST_H] = _initial_step(kernels, run, own, i, heard[i], solver, tab.error_order, t1 - t0)
-            sig, _, _, _, _, sing_row, diag, *_ = run.mon
-            others = np.arange(n) != i
-            if int(sing_row) >= 0:
-                # Only follower i is watched: the others' entries hold their values at t0, never updated.
-                sig[int(sing_row), others] = 1.0
-                diag[D_LAST, others] = 1.0
-        feed_ptr = np.zeros(len(feeds) + 1, dtype=np.int64)
-        for q, feed in enumerate(feeds):
-            feed_ptr[q + 1] = feed_ptr[q] + feed.record[0].size
-        if not resumed:
-            cursor = feed_ptr[:-1].copy()
-        if feeds:
-            feed_t = np.concatenate([f.record[0] for f in feeds])
-            feed_h = np.concatenate([f.record[1] for f in feeds])
-            feed_c = np.concatenate([f.record[2] for f in feeds])
-        else:
-            feed_t, feed_h, feed_c = np.zeros(1), np.ones(1), np.zeros((1, 2, _byfollower.FEED_ROWS))
+            _watch_only(run, i, n)
+        agent = np.array([i], dtype=np.int64)
+        needed = np.concatenate([[i], heard[i]]).astype(np.int64)
+
+        def follower() -> _byfollower.Follower:
+            return _byfollower.Follower(run.p, run.counters, agent, needed, own, heard[i], n, feed, run.y.copy(),
+                                        np.empty_like(run.y))  # fmt: skip
+
+        if not resumed and run.finite:
+            run.st[ST_H] = kernels.initial_step_follower(
+                follower(), t0, run.y[own], run.fy[own], opts.rtol, opts.atol, opts.tab.error_order, t1 - t0
+            )
         capacity = _FIRST_RECORD if listened[i] and whole else 0
-        rec: tuple = (np.empty(capacity), np.empty(capacity), np.zeros((capacity, 2, _byfollower.FEED_ROWS)))
+        rec: tuple[np.ndarray, ...] = (np.empty(capacity), np.empty(capacity), np.zeros((capacity, 2, FEED_ROWS)))
         rec_n = np.zeros(1, dtype=np.int64)
         pauses = list(t0 + (t1 - t0) * np.arange(1, _CHECKPOINTS) / _CHECKPOINTS) if whole else []
         checkpoints: list[tuple] = []
         if not run.finite:
-            run.st[_solver.ST_STATUS] = NON_FINITE
+            run.st[ST_STATUS] = NON_FINITE
         else:
             while True:
-                fol = (np.array([i], dtype=np.int64), np.concatenate([[i], heard[i]]).astype(np.int64), own,
-                       heard[i], feed_ptr, feed_t, feed_h, feed_c, cursor, *rec, rec_n)  # fmt: skip
+                block = Block(own, rec[0], rec[1], rec[2], rec_n, 0, 1)  # x and v: the first two of its states
                 t_pause = pauses[0] if pauses else np.inf
-                kernels.advance_follower(
-                    run.y, run.fy, run.st, t_end, t_pause, grid, run.out, run.p, tab, solver.rtol, solver.atol,
-                    int(solver.max_steps), solver.max_abs_state, run.counters, run.mon, fol,
-                )  # fmt: skip
-                if run.st[_solver.ST_STATUS] != _solver.RUNNING:
+                kernels.advance_follower(follower(), run.y, run.fy, run.st, t_end, t_pause, grid, run.out, opts,
+                                         run.mon, block)  # fmt: skip
+                if run.st[ST_STATUS] != RUNNING:
                     break
-                if pauses and run.st[_solver.ST_T] > pauses[0]:
-                    checkpoints.append(_checkpoint(run, grid, cursor))
+                if pauses and run.st[ST_T] > pauses[0]:
+                    checkpoints.append(_checkpoint(run, grid, feed.cursor))
                     pauses.pop(0)
                 if capacity and rec_n[0] >= rec[0].size:
                     # The record is full: resume with one twice as long (same steps).
@@ -274,7 +270,7 @@ def simulate_by_follower(
     results: list[SimulationResult] | None = [] if keep_results else None
     for r, variation in enumerate(variations):
         parts = {i: solve(r, i, t1) for i in order}
-        stops = [(parts[i].t, order.index(i)) for i in order if parts[i].code != _solver.SUCCESS]
+        stops = [(parts[i].t, order.index(i)) for i in order if parts[i].code != SUCCESS]
         t_stop = min(stops)[0] if stops else t1
         failing = order[min(stops)[1]] if stops else None
         for i in order:
@@ -287,36 +283,31 @@ def simulate_by_follower(
     return BatchResult(rows, results, time.perf_counter() - start)
 
 
-def _initial_step(kernels, run: _Run, own, i: int, heard, solver, order: int, t_span: float) -> float:
-    """``_solver.initial_step`` over follower i's states alone (its neighbours moved along their
-    derivatives at t0): the step, like everything in its solve, depends only on what it hears."""
-    t0 = float(run.st[_solver.ST_T])
-    y0, f0 = run.y, run.fy
-    scale = solver.atol + np.abs(y0[own]) * solver.rtol
-    d0 = float(np.sqrt(np.mean((y0[own] / scale) ** 2)))
-    d1 = float(np.sqrt(np.mean((f0[own] / scale) ** 2)))
-    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-    h0 = min(h0, t_span)
-    if not h0 > 0.0:
-        return 0.0  # a non-finite or vanishing start: the solve stops at once and names why
-    y1 = y0 + h0 * f0
-    f1 = np.zeros_like(y0)
-    needed = np.concatenate([[i], heard]).astype(np.int64)
-    kernels.rhs_subset(t0 + h0, y1, run.p, f1, np.empty((0, 0)), np.zeros_like(run.counters),
-                       np.array([i], dtype=np.int64), needed)  # fmt: skip
-    d2 = float(np.sqrt(np.mean(((f1[own] - f0[own]) / scale) ** 2))) / h0
-    if d1 <= 1e-15 and d2 <= 1e-15:
-        h1 = max(1e-6, h0 * 1e-3)
-    else:
-        h1 = (0.01 / max(d1, d2)) ** (1.0 / (order + 1))
-    return min(100 * h0, h1, t_span)
+def _feed(feeds: list, dense7: bool) -> Feed:
+    """The recorded steps of the solves a follower hears, one source each, in ``heard`` order."""
+    ptr = np.zeros(len(feeds) + 1, dtype=np.int64)
+    for q, done in enumerate(feeds):
+        ptr[q + 1] = ptr[q] + done.record[0].size
+    if not feeds:
+        return Feed(ptr, np.zeros(1), np.ones(1), np.zeros((1, 2, FEED_ROWS)), ptr[:-1].copy(), dense7)
+    t, h, c = (np.concatenate([done.record[k] for done in feeds]) for k in range(3))
+    return Feed(ptr, t, h, c, ptr[:-1].copy(), dense7)
+
+
+def _watch_only(run: _Run, i: int, n: int) -> None:
+    """Only follower i is watched for a singular passage: the others' entries hold their values
+    at t0, never updated."""
+    if int(run.mon.singular_row) >= 0:
+        others = np.arange(n) != i
+        run.mon.signals[int(run.mon.singular_row), others] = 1.0
+        run.mon.diag[D_LAST, others] = 1.0
 
 
 def _checkpoint(run: _Run, grid: np.ndarray, cursor: np.ndarray) -> tuple:
     """What resuming a solve at its current time needs (the envelope's settled slots excepted),
     ``cursor`` included: where each neighbour's interpolant was last read decides which of two
     pieces gives a value on a step boundary (equal to rounding), so it decides the last bits."""
-    t = float(run.st[_solver.ST_T])
+    t = float(run.st[ST_T])
     slot = int(np.searchsorted(grid, t, side="left"))
     # The envelope's settled slots are not copied: ``_resume`` takes them from the finished solve.
     copies: dict[str, Any] = {name: getattr(run.mon, name).copy() for name in PER_RUN if name != "envelope"}
@@ -334,7 +325,7 @@ def _resume(full: _Solve, t_end: float, grid: np.ndarray) -> tuple[_Run, np.ndar
     envelope[:slot] = final[:slot]  # slots of grid intervals passed before t are settled
     envelope[min(slot, final.shape[0] - 1)] = envelope_row
     out = np.full((grid.size, y.size), np.nan)
-    filled = int(st[_solver.ST_GRID])
+    filled = int(st[ST_GRID])
     out[:filled, full.own] = full.saved[:filled]
     copies: dict[str, Any] = {name: getattr(mon, name).copy() for name in PER_RUN if name != "envelope"}
     mon = mon._replace(envelope=envelope, **copies)
@@ -356,20 +347,20 @@ def _assemble(kernels, pair, problem, grid, parts, failing, solver, t0, t1) -> S
         for name in per_agent:
             getattr(mon, name)[..., i] = getattr(part.run.mon, name)[..., i]
         run.counters += part.run.counters
-        filled = min(filled, int(part.run.st[_solver.ST_GRID]))
-    steps = [int(part.run.st[_solver.ST_STEPS]) for part in parts.values()]
+        filled = min(filled, int(part.run.st[ST_GRID]))
+    steps = [int(part.run.st[ST_STEPS]) for part in parts.values()]
     last = parts[failing] if failing is not None else next(iter(parts.values()))
     run.st[:] = last.run.st
-    run.st[_solver.ST_GRID] = filled
-    run.st[_solver.ST_STEPS] = max(steps)
-    run.st[_solver.ST_REJECTED] = sum(int(part.run.st[_solver.ST_REJECTED]) for part in parts.values())
+    run.st[ST_GRID] = filled
+    run.st[ST_STEPS] = max(steps)
+    run.st[ST_REJECTED] = sum(int(part.run.st[ST_REJECTED]) for part in parts.values())
     if failing is not None:
         mon.info[:] = parts[failing].run.mon.info  # the failing follower (I_AGENT) and the evidence
     else:
-        run.st[_solver.ST_T] = t1
-        run.st[_solver.ST_STATUS] = _solver.SUCCESS
+        run.st[ST_T] = t1
+        run.st[ST_STATUS] = SUCCESS
     done = finish_run(kernels, ctrl, problem, grid, run, solver)
-    done.stats["follower_steps"] = [int(parts[i].run.st[_solver.ST_STEPS]) for i in sorted(parts)]
+    done.stats["follower_steps"] = [int(parts[i].run.st[ST_STEPS]) for i in sorted(parts)]
     attrs = run_attrs(problem, ctrl, float(t0), float(t1), solver, metadata={"solve": "by_follower"})
     return SimulationResult(done.t, done.signals, done.states, done.status, done.message, done.stats, attrs,
                             done.extrema)  # fmt: skip

@@ -31,12 +31,14 @@ from ._monitor import (
     INFO_SIZE,
     INTEGRAL_ROWS,
     NON_FINITE,
+    RUNNING,
     T_LAST,
     Monitor,
     Status,
 )
-from ._solver import METHODS, STEP_CONTROLS
 from .implementation import Implementation, SampledData, pack_sampler
+from .numerics.step import ST_GRID, ST_H, ST_REJECTED, ST_STATUS, ST_STEPS, ST_T, StepOptions
+from .numerics.tableaux import METHODS, STEP_CONTROLS, tableau
 from .result import Extrema, SimulationError, SimulationResult, Verification
 
 __all__ = ["SolverOptions", "simulate"]
@@ -72,9 +74,10 @@ class SolverOptions:
         The step-size control: SciPy's (``I``) or Hairer's stabilised PI control (``PI``, beta
         0.04, as DOPRI5), which rejects fewer steps where stability limits the step size.
     multirate : bool
-        Step every follower with its own step size (RK45 only, continuous runs of ``simulate``):
-        a macro step for all, refined by halving for the followers whose own error norm exceeds
-        1 and for those that hear them, neighbours coupled through their dense output. For
+        Step every follower with its own step size (RK45, continuous runs of ``simulate``): a
+        macro step for all, refined by halving for the followers whose own
+        error norm exceeds 1 and for those that hear them, neighbours coupled through their
+        dense output; the step control sets the macro step from the errors' 70 % quantile. For
         large networks where a few followers at a time need short steps. ``steps`` then counts
         macro steps; ``stats`` adds ``follower_evaluations``, ``refined_follower_steps`` and
         ``deepest_level``.
@@ -92,7 +95,7 @@ class SolverOptions:
     )  # fmt: skip
     step_control: str = param("I", "step-size control: I (SciPy's) or PI (Hairer's stabilised)", kind="choice",
                               options=STEP_CONTROLS)  # fmt: skip
-    multirate: bool = param(False, "every follower with its own step size (RK45, large networks)", kind="bool")
+    multirate: bool = param(False, "every follower with its own step size (large networks)", kind="bool")
 
     def __post_init__(self) -> None:
         choice("method", self.method, METHODS)
@@ -107,9 +110,16 @@ class SolverOptions:
         if not isinstance(self.multirate, bool | np.bool_):
             raise TypeError(f"multirate: expected True or False, got {self.multirate!r}")
         if self.multirate and self.method != "RK45":
-            raise ValueError(f"multirate: the multirate scheme is built on RK45, not {self.method}; set method='RK45'")
-        if self.multirate and self.step_control != "I":
-            raise ValueError("multirate: the multirate scheme sets its own steps; leave step_control = 'I'")
+            # The loop runs DOP853 (Case 1 agrees with single-rate to 6e-8), but on cyclic graphs of
+            # 12-24 followers it stops at the deepest refinement where single-rate DOP853 passes.
+            raise ValueError(
+                f"multirate: the multirate scheme is validated with RK45 only, not {self.method}; set method='RK45'"
+            )
+
+    def step_options(self) -> StepOptions:
+        """What the compiled loops read of these settings."""
+        tab = tableau(self.method, self.step_control)
+        return StepOptions(tab, float(self.rtol), float(self.atol), int(self.max_steps), float(self.max_abs_state))
 
 
 def _grid(t0: float, t1: float, saveat, max_output_times: int = MAX_OUTPUT_TIMES) -> np.ndarray:
@@ -223,12 +233,9 @@ def simulate(
         raise TypeError(
             f"agents: the plant functions or the controller kernel could not be compiled by numba: {reason}"
         ) from exc
-    tab = _solver.tableau(solver.method, solver.step_control)
-    run.st[_solver.ST_H] = kernels.initial_step(
-        t0, run.y, run.fy, run.p, solver.rtol, solver.atol, tab.error_order, t1 - t0, run.counters
-    )
-    args = (grid, run.out, run.p, tab, solver.rtol, solver.atol, int(solver.max_steps), solver.max_abs_state,
-            run.counters, run.mon)  # fmt: skip
+    opts = solver.step_options()
+    net = _solver.Network(run.p, run.counters)
+    run.st[ST_H] = kernels.initial_step(net, t0, run.y, run.fy, opts.rtol, opts.atol, opts.tab.error_order, t1 - t0)
     sampler = None
     if sampled:
         sampler = pack_sampler(implementation, problem, controller, grid, t0, t1)
@@ -237,26 +244,20 @@ def simulate(
         # The extrema are those of the held input from the first sample on, not of u(t0) unsampled.
         run.mon.envelope[0] = 0.0
         run.mon.peak[:] = 0.0
-        held = (run.y, run.fy, run.st, t1, 0, grid, run.out, run.p, tab, solver.rtol, solver.atol,
-                int(solver.max_steps), solver.max_abs_state, run.counters, run.mon)  # fmt: skip
+        held = (run.y, run.fy, run.st, t1, 0, grid, run.out, run.p, opts, run.counters, run.mon)
         # A call with no samples compiles the sample loop, so the compile time is reported apart.
         kernels.run_sampled(*held)
     else:
         # A zero-length call compiles the solver for this plant, so the compile time is reported apart.
-        step = kernels.advance
-        if solver.multirate:
-            multirate = multirate_arrays(problem, controller, run.y.size)
-
-            def step(*call):
-                kernels.advance_multirate(*call, multirate)
-
-        step(run.y, run.fy, run.st, t0, t0, *args)
-    run.st[_solver.ST_STATUS] = _solver.RUNNING
+        block = multirate_arrays(problem, controller, run.y.size) if solver.multirate else _solver.whole(run.y.size)
+        step = kernels.advance_multirate if solver.multirate else kernels.advance
+        step(net, run.y, run.fy, run.st, t0, t0, grid, run.out, opts, run.mon, block)
+    run.st[ST_STATUS] = RUNNING
     compile_time = time.perf_counter() - start
 
     start = time.perf_counter()
     if not run.finite:
-        run.st[_solver.ST_STATUS] = NON_FINITE
+        run.st[ST_STATUS] = NON_FINITE
     elif sampler is not None:
         # Paused every 2 % of the samples for a progress bar (the same samples and steps either way).
         count = sampler.n_samples
@@ -265,8 +266,8 @@ def simulate(
         for k_stop in stops:
             status = kernels.run_sampled(*held[:4], int(k_stop), *held[5:])
             if bar is not None:
-                bar.update(min(run.st[_solver.ST_T], t1) - t0 - bar.n)
-            if status != _solver.RUNNING:
+                bar.update(min(run.st[ST_T], t1) - t0 - bar.n)
+            if status != RUNNING:
                 break
         if bar is not None:
             bar.close()
@@ -274,10 +275,10 @@ def simulate(
         pauses = np.linspace(t0, t1, 51)[1:] if progress else np.array([t1])
         bar = _progress_bar(t1 - t0, problem, controller) if progress else None
         for t_pause in pauses:
-            step(run.y, run.fy, run.st, t1, t_pause, *args)
+            step(net, run.y, run.fy, run.st, t1, t_pause, grid, run.out, opts, run.mon, block)
             if bar is not None:
-                bar.update(min(run.st[_solver.ST_T], t1) - t0 - bar.n)
-            if run.st[_solver.ST_STATUS] != _solver.RUNNING:
+                bar.update(min(run.st[ST_T], t1) - t0 - bar.n)
+            if run.st[ST_STATUS] != RUNNING:
                 break
         if bar is not None:
             bar.close()
@@ -287,8 +288,8 @@ def simulate(
     if solver.multirate:
         done.stats["refined_follower_steps"] = done.stats["rejected_steps"]
         done.stats["rejected_steps"] = 0  # macro steps are never rejected; follower steps are refined
-        done.stats["follower_evaluations"] = int(multirate[4][_multirate.MR_EVALUATIONS])
-        done.stats["deepest_level"] = int(multirate[4][_multirate.MR_DEEPEST])
+        done.stats["follower_evaluations"] = int(block.stats[_multirate.MR_EVALUATIONS])
+        done.stats["deepest_level"] = int(block.stats[_multirate.MR_DEEPEST])
     record = None
     if sampler is not None:
         record = sampled_record(sampler, problem, done)
@@ -400,9 +401,9 @@ def verify_result(
     return replace(result, verification=verification, message=message)
 
 
-def multirate_arrays(problem: Problem, controller: Controller, size: int) -> tuple:
-    """``advance_multirate``'s (own_ptr, own_idx, child_ptr, child, stats): each follower's state
-    indices (x, v and its controller states) and the followers that hear it, in CSR form."""
+def multirate_arrays(problem: Problem, controller: Controller, size: int) -> _multirate.Layout:
+    """``advance_multirate``'s ``Layout``: each follower's state indices (x, v and its controller
+    states) and the followers that hear it, in CSR form."""
     n = problem.n
     labels = [controller.layout(n).label(j, n) for j in range(size - 2 * n)] if size > 2 * n else []
     owner = np.concatenate([np.arange(n), np.arange(n), [label[0] for label in labels if label is not None]])
@@ -415,7 +416,7 @@ def multirate_arrays(problem: Problem, controller: Controller, size: int) -> tup
     order = np.argsort(indices, kind="stable")
     child = hearer[order].astype(np.int64)
     child_ptr = np.concatenate([[0], np.cumsum(np.bincount(indices, minlength=n))]).astype(np.int64)
-    return own_ptr, own_idx, child_ptr, child, np.zeros(_multirate.MR_STATS)
+    return _multirate.Layout(own_ptr, own_idx, child_ptr, child, np.zeros(_multirate.MR_STATS))
 
 
 def _kernel_for(controller: Controller, n: int, solver: SolverOptions):
@@ -483,7 +484,7 @@ def start_run(
     out = np.full((grid.size, y.size), np.nan)
     if grid[0] == t0:
         out[0] = y
-        st[_solver.ST_GRID] = 1
+        st[ST_GRID] = 1
     finite = bool(np.all(np.isfinite(y)) and np.all(np.isfinite(fy)))
     if not finite:
         bad = ~(np.isfinite(y[:n]) & np.isfinite(y[n : 2 * n]) & np.isfinite(fy[:n]) & np.isfinite(fy[n : 2 * n]))
@@ -535,9 +536,9 @@ def finish_run(kernels, controller: Controller, problem: Problem, grid, run: _Ru
     )
     counter_names = ("nfev", *controller.counter_names)
     stats: dict[str, object] = {
-        "steps": int(run.st[_solver.ST_STEPS]),
-        "rejected_steps": int(run.st[_solver.ST_REJECTED]),
-        "t_final": float(run.st[_solver.ST_T]),
+        "steps": int(run.st[ST_STEPS]),
+        "rejected_steps": int(run.st[ST_REJECTED]),
+        "t_final": float(run.st[ST_T]),
         **{name: int(run.counters[k]) for k, name in enumerate(counter_names)},
     }
     status, message, agent = status_message(run.st, info, run.y, run.fy, n, solver, controller)
@@ -561,7 +562,7 @@ def derived_signals(kernels, controller: Controller, n: int, grid, out, st, p, s
     named signal computed from them by the same compiled function as the right-hand side (in a
     sampled run, from the values held at each output time, plus ``x_measured`` and ``v_measured``);
     ``sampler``: a digital run's packed sampler, None for the continuous loop."""
-    n_saved = int(st[_solver.ST_GRID])
+    n_saved = int(st[ST_GRID])
     t_out, states = grid[:n_saved], out[:n_saved]
     names = signal_names(controller)
     signals_arr = np.zeros((n_saved, len(names), n))
@@ -629,8 +630,8 @@ def status_message(
     st, info, y, fy, n: int, solver: SolverOptions, controller: Controller
 ) -> tuple[str, str, int | None]:
     """(status, message, failing follower numbered from 1 or None) of a finished solve."""
-    code = int(st[_solver.ST_STATUS])
-    t = st[_solver.ST_T]
+    code = int(st[ST_STATUS])
+    t = st[ST_T]
     agent = int(info[I_AGENT])
     x, v = y[:n], y[n : 2 * n]
     if code == Status.SUCCESS:

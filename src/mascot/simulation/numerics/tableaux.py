@@ -1,19 +1,119 @@
-"""Coefficients of Dormand and Prince's 8(5,3) method with its 7th-order dense output.
+"""The explicit Runge-Kutta methods of the solver, each with its error estimate and dense output.
 
-From Hairer, Norsett and Wanner, Solving Ordinary Differential Equations I (2nd ed., Springer
-1993) and their code dop853.f, the same numbers as ``scipy.integrate.DOP853`` uses (a test
-checks them against SciPy's). ``A``, ``B``, ``C``: the 12 stages; ``E3``, ``E5``: the two error
-estimators (13 entries: the last is the FSAL stage); ``A_EXTRA``, ``C_EXTRA``: three more stages
-for the dense output; ``D``: its interpolation coefficients (16 stages).
+``RK45``: Dormand and Prince's 5(4) pair (Dormand & Prince, J. Comput. Appl. Math. 6, 1980), its
+4th-order interpolant ``RK45_P`` as SciPy's ``RK45`` (Shampine, Math. Comp. 46, 1986). ``DOP853``:
+Dormand and Prince's 8(5,3) method with its 7th-order dense output, from Hairer, Norsett and
+Wanner, Solving Ordinary Differential Equations I (2nd ed., Springer 1993) and their code
+dop853.f, the same numbers as ``scipy.integrate.DOP853`` uses (a test checks them against
+SciPy's): ``DOP853_A, _B, _C``: the 12 stages; ``_E3, _E5``: the two error estimators (13 entries:
+the last is the FSAL stage); ``_A_EXTRA, _C_EXTRA``: three more stages for the dense output; ``_D``:
+its interpolation coefficients (16 stages).
+
+``tableau(method, step_control)`` gives the ``Tableau`` the compiled loops read.
 """
+
+from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 
-N_STAGES = 12
-N_STAGES_EXTENDED = 16
-INTERPOLATOR_POWER = 7
+# Error estimators and dense outputs the compiled loops know.
+ERROR_RK45, ERROR_DOP853 = 0, 1
+DENSE_HERMITE, DENSE_DOP853 = 0, 1
+METHODS = ("RK45", "DOP853")
+STEP_CONTROLS = ("I", "PI")
+# Hairer's default for the stabilised step-size control (DOPRI5's WORK(5)).
+PI_BETA = 0.04
 
-A = np.array(
+
+class Tableau(NamedTuple):
+    """An explicit Runge-Kutta method with its error estimate, dense output and step control.
+
+    ``a, b, c``: the stages; ``e`` (RK45) or ``e3, e5`` (DOP853): error weights over the stages
+    and the FSAL stage; ``error_order``: the exponent of the step-size control; ``error_kind``
+    and ``dense_kind``: which estimator and which interpolant (``ERROR_*``, ``DENSE_*``);
+    ``a_extra, c_extra, d``: the extra stages and coefficients of DOP853's interpolant (empty
+    otherwise); ``beta``: the PI coefficient of the step-size control (0: SciPy's control).
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    e: np.ndarray
+    e3: np.ndarray
+    e5: np.ndarray
+    error_order: int
+    error_kind: int
+    dense_kind: int
+    a_extra: np.ndarray
+    c_extra: np.ndarray
+    d: np.ndarray
+    beta: float
+
+
+RK45_A = np.array(
+    [
+        [0, 0, 0, 0, 0, 0],
+        [1 / 5, 0, 0, 0, 0, 0],
+        [3 / 40, 9 / 40, 0, 0, 0, 0],
+        [44 / 45, -56 / 15, 32 / 9, 0, 0, 0],
+        [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0, 0],
+        [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0],
+    ]
+)
+RK45_B = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
+RK45_C = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1])
+RK45_E = np.array([-71 / 57600, 0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
+# SciPy's RK45 dense output: y(t + x h) = y + h sum_j (K^T P)_j x^(j+1), K the 7 stages.
+RK45_P = np.array(
+    [
+        [1, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
+        [0, 0, 0, 0],
+        [0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
+        [0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
+        [0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
+        [0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
+        [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
+    ]
+)
+
+
+def tableau(method: str, step_control: str = "I") -> Tableau:
+    """The ``Tableau`` of ``RK45`` (Dormand-Prince 5(4)) or ``DOP853`` (8(5,3)), float64, with the
+    step-size control ``"I"`` (SciPy's) or ``"PI"`` (Hairer's stabilised one)."""
+    if step_control not in STEP_CONTROLS:
+        raise ValueError(f"step_control: unknown step-size control {step_control!r}; choose 'I' or 'PI'")
+    beta = PI_BETA if step_control == "PI" else 0.0
+    if method == "RK45":
+        none = np.zeros((0, 0))
+        return Tableau(RK45_A, RK45_B, RK45_C, RK45_E, np.zeros(7), np.zeros(7), 4, ERROR_RK45, DENSE_HERMITE,
+                       none, np.zeros(0), none, beta)  # fmt: skip
+    if method == "DOP853":
+        s = DOP853_N_STAGES
+        return Tableau(
+            np.ascontiguousarray(DOP853_A, dtype=np.float64),
+            np.asarray(DOP853_B, dtype=np.float64),
+            np.asarray(DOP853_C, dtype=np.float64),
+            np.zeros(s + 1),
+            np.asarray(DOP853_E3, dtype=np.float64),
+            np.asarray(DOP853_E5, dtype=np.float64),
+            7,
+            ERROR_DOP853,
+            DENSE_DOP853,
+            np.ascontiguousarray(DOP853_A_EXTRA, dtype=np.float64),
+            np.asarray(DOP853_C_EXTRA, dtype=np.float64),
+            np.ascontiguousarray(DOP853_D, dtype=np.float64),
+            beta,
+        )
+    raise ValueError(f"method: unknown integrator {method!r}; choose 'RK45' or 'DOP853'")
+
+
+DOP853_N_STAGES = 12
+DOP853_N_STAGES_EXTENDED = 16
+DOP853_INTERPOLATOR_POWER = 7
+
+DOP853_A = np.array(
     [
         [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
         [0.05260015195876773, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -95,7 +195,7 @@ A = np.array(
     ]
 )
 
-B = np.array(
+DOP853_B = np.array(
     [
         0.054293734116568765,
         0.0,
@@ -112,7 +212,7 @@ B = np.array(
     ]
 )
 
-C = np.array(
+DOP853_C = np.array(
     [
         0.0,
         0.05260015195876773,
@@ -129,7 +229,7 @@ C = np.array(
     ]
 )
 
-E3 = np.array(
+DOP853_E3 = np.array(
     [
         -0.18980075407240762,
         0.0,
@@ -147,7 +247,7 @@ E3 = np.array(
     ]
 )
 
-E5 = np.array(
+DOP853_E5 = np.array(
     [
         0.01312004499419488,
         0.0,
@@ -165,7 +265,7 @@ E5 = np.array(
     ]
 )
 
-A_EXTRA = np.array(
+DOP853_A_EXTRA = np.array(
     [
         [
             0.056167502283047954,
@@ -224,7 +324,7 @@ A_EXTRA = np.array(
     ]
 )
 
-C_EXTRA = np.array(
+DOP853_C_EXTRA = np.array(
     [
         0.1,
         0.2,
@@ -232,7 +332,7 @@ C_EXTRA = np.array(
     ]
 )
 
-D = np.array(
+DOP853_D = np.array(
     [
         [
             -8.428938276109013,
