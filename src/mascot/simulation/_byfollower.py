@@ -10,7 +10,8 @@ steps: SciPy's for either method (RK45's 4th-order, DOP853's 7th-order one).
 
 A follower's solve is ``_solver.advance`` over the ``Block`` of its states, with the three
 functions here as its ``evaluate``, ``record`` and ``finish``; ``_plant.py`` compiles that copy
-(``advance_follower``, and ``initial_step_follower``) per plant, with ``rhs_subset`` bound.
+(``advance_coupled``, and ``initial_step_coupled``) per plant, with ``rhs_subset`` bound. The
+multirate loop steps its refined followers through the same ``evaluate_coupled``.
 """
 
 from __future__ import annotations
@@ -24,46 +25,48 @@ from ._monitor import record_agents
 from .numerics.dense import Feed, feed_value
 
 
-class Follower(NamedTuple):
-    """Follower ``agent[0]`` solved alone: ``needed`` is it and the followers it hears, ``nb``
-    those it hears (x and v from ``feed``, one source each, in ``nb``'s order), ``own`` its state
-    indices, ``n`` the number of followers; ``stage`` and ``deriv``: full-length scratch that
-    the right-hand side reads and writes (``stage`` starts as the full state)."""
+class Coupled(NamedTuple):
+    """Followers ``agents`` stepped together, apart from the rest of the network: ``needed`` is
+    them and the followers they hear, ``block`` their state indices (the loop's block, in its
+    order), ``fed`` the followers they hear that are not stepped with them, whose x and v come from
+    ``feed`` (source ``source[r]`` for ``fed[r]``); ``n`` the number of followers; ``stage`` and
+    ``deriv``: full-length scratch that the right-hand side reads and writes."""
 
     p: tuple
     counters: np.ndarray
-    agent: np.ndarray
+    agents: np.ndarray
     needed: np.ndarray
-    own: np.ndarray
-    nb: np.ndarray
+    block: np.ndarray
+    fed: np.ndarray
+    source: np.ndarray
     n: int
     feed: Feed
     stage: np.ndarray
     deriv: np.ndarray
 
 
-def evaluate_follower(ctx, t, y, dy, sig):
+def evaluate_coupled(ctx, t, y, dy, sig):
     stage = ctx.stage
-    own = ctx.own
-    for q in range(own.size):
-        stage[own[q]] = y[q]
-    for r in range(ctx.nb.size):
-        j = ctx.nb[r]
-        stage[j] = feed_value(ctx.feed, r, t, 0)
-        stage[ctx.n + j] = feed_value(ctx.feed, r, t, 1)
-    rhs_subset(t, stage, ctx.p, ctx.deriv, sig, ctx.counters, ctx.agent, ctx.needed)
-    for q in range(own.size):
-        dy[q] = ctx.deriv[own[q]]
+    block = ctx.block
+    for q in range(block.size):
+        stage[block[q]] = y[q]
+    for r in range(ctx.fed.size):
+        j = ctx.fed[r]
+        stage[j] = feed_value(ctx.feed, ctx.source[r], t, 0)
+        stage[ctx.n + j] = feed_value(ctx.feed, ctx.source[r], t, 1)
+    rhs_subset(t, stage, ctx.p, ctx.deriv, sig, ctx.counters, ctx.agents, ctx.needed)
+    for q in range(block.size):
+        dy[q] = ctx.deriv[block[q]]
 
 
-def record_follower(ctx, t_new, y_new, slot, mon):
-    # ``stage`` holds the accepted state: the follower's states and its neighbours' at t_new.
-    return record_agents(t_new, ctx.stage, slot, mon, ctx.agent, 1, False)
+def record_coupled(ctx, t_new, y_new, slot, mon):
+    # ``stage`` holds the accepted state: the followers' states and their neighbours' at t_new.
+    return record_agents(t_new, ctx.stage, slot, mon, ctx.agents, ctx.agents.size, False)
 
 
-def finish_follower(ctx, y):
+def finish_coupled(ctx, y):
     # The neighbours' x and v as the solve last read them, into the full-length state.
-    for r in range(ctx.nb.size):
-        j = ctx.nb[r]
+    for r in range(ctx.fed.size):
+        j = ctx.fed[r]
         y[j] = ctx.stage[j]
         y[ctx.n + j] = ctx.stage[ctx.n + j]

@@ -29,9 +29,9 @@ rhs_held = _placeholder("rhs_held")
 rhs_subset = _placeholder("rhs_subset")
 # ``_solver.advance`` over ``rhs_held``.
 advance_held = _placeholder("advance_held")
-# What a loop reads of the closed loop, bound per kind of loop (``_solver``, ``_byfollower``,
-# ``_multirate``): the derivative of its block of states, the extrema of an accepted step, and
-# what goes back into the full state when it returns.
+# What a loop reads of the closed loop, bound per kind of loop (``_solver``, ``_byfollower``):
+# the derivative of its block of states, the extrema of an accepted step, and what goes back into
+# the full state when it returns.
 evaluate = _placeholder("evaluate")
 record = _placeholder("record")
 finish = _placeholder("finish")

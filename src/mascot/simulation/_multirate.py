@@ -19,8 +19,9 @@ follower at each of its accepted steps (``record_agents``), and the output grid 
 follower by the same dense output as ``_solver.advance``.
 
 The steps are ``numerics``' ``rk_stages`` and ``error_norm`` over the refined followers' states
-gathered into one block, follower after follower; ``evaluate_multirate`` is what they read of the
-closed loop. ``_plant.py`` copies this module's functions into each generated module, with
+gathered into one block, follower after follower; ``_byfollower.evaluate_coupled`` is what they
+read of the closed loop (the followers they hear that are not refined with them, from the dense
+output of their accepted steps). ``_plant.py`` copies this module's functions into each generated module, with
 ``rhs_subset`` (the right-hand side of a set of followers) bound.
 """
 
@@ -32,10 +33,10 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ._generated import rhs_subset
+from ._byfollower import Coupled
 from ._monitor import DIVERGED, MAX_STEPS, RUNNING, STEP_TOO_SMALL, SUCCESS, classify_failure, record_agents
 from .numerics.control import accepted_factor, exponent, smallest_step
-from .numerics.dense import FEED_ROWS, Feed, dop853_rows, feed_value, fill_grid, record_rows
+from .numerics.dense import FEED_ROWS, Feed, dop853_rows, fill_grid, record_rows
 from .numerics.step import (
     ST_ERR_PREVIOUS,
     ST_GRID,
@@ -68,36 +69,6 @@ class Layout(NamedTuple):
     child_ptr: np.ndarray
     child: np.ndarray
     stats: np.ndarray
-
-
-class Refined(NamedTuple):
-    """The followers ``agents`` stepped together, ``needed`` (them, then the followers they hear
-    that are not stepped with them, read from ``feed``), their states ``states`` (the block, in
-    follower order); ``stage``, ``deriv``: full-length scratch of the right-hand side."""
-
-    p: tuple
-    counters: np.ndarray
-    agents: np.ndarray
-    needed: np.ndarray
-    states: np.ndarray
-    n: int
-    feed: Feed
-    stage: np.ndarray
-    deriv: np.ndarray
-
-
-def evaluate_multirate(ctx, t, y, dy, sig):
-    stage = ctx.stage
-    states = ctx.states
-    for r in range(states.size):
-        stage[states[r]] = y[r]
-    for i in range(ctx.agents.size, ctx.needed.size):
-        j = ctx.needed[i]
-        stage[j] = feed_value(ctx.feed, j, t, 0)
-        stage[ctx.n + j] = feed_value(ctx.feed, j, t, 1)
-    rhs_subset(t, stage, ctx.p, ctx.deriv, sig, ctx.counters, ctx.agents, ctx.needed)
-    for r in range(states.size):
-        dy[r] = ctx.deriv[states[r]]
 
 
 @njit(cache=True)
@@ -288,8 +259,8 @@ def advance_multirate(net, y, fy, st, t_end, t_pause, grid, out, opts, mon, layo
                 yl[r] = y[states[r]]
                 fl[r] = fy[states[r]]
             k = k_buffer[: n_rows * ns].reshape((n_rows, ns))
-            ctx = Refined(net.p, net.counters, act[level, :m], needed[:nn], states[:ns], n, feed, scratch_stage,
-                          scratch_deriv)  # fmt: skip
+            ctx = Coupled(net.p, net.counters, act[level, :m], needed[:nn], states[:ns], needed[m:nn], needed[m:nn], n,
+                          feed, scratch_stage, scratch_deriv)  # fmt: skip
             rk_stages(ctx, t0, hh, t_new, yl[:ns], fl[:ns], k, y_new[:ns], stage[:ns], sums[:ns], tab, mon.signals,
                       no_sig)  # fmt: skip
             layout.stats[MR_EVALUATIONS] += float(n_stages * m)

@@ -57,16 +57,14 @@ _CALLED = (initial_step, _solver.advance)  # called from Python: not inlined
 _KINDS = (
     ("", ("evaluate_network", "record_network", "finish_network"), _GENERIC),
     ("_held", ("evaluate_held", "record_network", "finish_network"), _GENERIC[1:]),
-    ("_follower", ("evaluate_follower", "record_follower", "finish_follower"), _GENERIC),
-    ("_multirate", ("evaluate_multirate", "", ""), (rk_stages, dop853_rows)),
+    ("_coupled", ("evaluate_coupled", "record_coupled", "finish_coupled"), _GENERIC),
 )
 _HOOKS = (
     _solver.evaluate_network, _solver.evaluate_held, _solver.record_network, _solver.finish_network,
-    _byfollower.evaluate_follower, _byfollower.record_follower, _byfollower.finish_follower,
-    _multirate.evaluate_multirate,
+    _byfollower.evaluate_coupled, _byfollower.record_coupled, _byfollower.finish_coupled,
 )  # fmt: skip
 _LOOPS = (
-    (_multirate.advance_multirate, "_multirate"),
+    (_multirate.advance_multirate, "_coupled"),
     (_sampled.measure_and_communicate, ""),
     (_sampled.run_sampled, ""),
     (_sampled.derive_held, ""),
@@ -419,14 +417,14 @@ def _copied(func: Callable, name: str, renames: dict[str, str], flags: str = "")
 def _loop_source() -> str:
     """The loops of the generated module: per kind of loop (``_KINDS``) a copy of the functions
     that reach the closed loop through ``evaluate``, ``record`` and ``finish`` with the kind's
-    own bound to those names (``advance``, ``advance_held``, ``advance_follower``, ...); the
+    own bound to those names (``advance``, ``advance_held``, ``advance_coupled``, ...); the
     kinds' functions, inlined where they are called; the multirate and sample loops."""
     parts = []
     for suffix, hooks, generic in _KINDS:
         renames = {func.__name__: func.__name__ + suffix for func in _GENERIC}
         renames.update({slot: hook for slot, hook in zip(("evaluate", "record", "finish"), hooks, strict=True) if hook})
-        # The trial step and its stages inlined into the loop: a call per stage passing a dozen
-        # arrays costs their reference counts (measured: 1.55 against 1.21 of a hand-written loop).
+        # The trial step and its stages inlined into the loop (bench/handwritten.py: 1.55 times the
+        # hand-written loop as calls, 1.34 inlined; 1.36 as calls compiled without reference counting).
         parts += [_copied(func, func.__name__ + suffix, renames, "" if func in _CALLED else ', inline="always"')
                   for func in generic]  # fmt: skip
     parts += [_copied(func, func.__name__, {}, ', inline="always"') for func in _HOOKS]
@@ -672,7 +670,7 @@ def _in_memory(
     sampled = (namespace["run_sampled"], namespace["derive_held"])
     batch, multirate = namespace["run_batch"], (namespace["advance_multirate"], namespace["rhs_subset"])
     return PlantKernels(rhs, derive, initial_step, advance, False, batch, *sampled, False, *multirate,
-                        namespace["advance_follower"], namespace["initial_step_follower"])  # fmt: skip
+                        namespace["advance_coupled"], namespace["initial_step_coupled"])  # fmt: skip
 
 
 def _write_once(path: Path, text: str) -> None:
@@ -756,8 +754,8 @@ def _on_disk(
     # The module of a parallel kernel is written but compiled in memory (CACHE = False above).
     return PlantKernels(
         module.rhs, module.derive, module.initial_step, module.advance, inline, module.run_batch, module.run_sampled,
-        module.derive_held, lean, module.advance_multirate, module.rhs_subset, module.advance_follower,
-        module.initial_step_follower,
+        module.derive_held, lean, module.advance_multirate, module.rhs_subset, module.advance_coupled,
+        module.initial_step_coupled,
     )  # fmt: skip
 
 

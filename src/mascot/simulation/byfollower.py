@@ -229,10 +229,11 @@ def simulate_by_follower(
             _watch_only(run, i, n)
         agent = np.array([i], dtype=np.int64)
         needed = np.concatenate([[i], heard[i]]).astype(np.int64)
+        sources = np.arange(heard[i].size)  # heard[i][r] is source r of the feed
 
-        def follower() -> _byfollower.Follower:
-            return _byfollower.Follower(run.p, run.counters, agent, needed, own, heard[i], n, feed, run.y.copy(),
-                                        np.empty_like(run.y))  # fmt: skip
+        def follower() -> _byfollower.Coupled:
+            return _byfollower.Coupled(run.p, run.counters, agent, needed, own, heard[i], sources, n, feed,
+                                       run.y.copy(), np.empty_like(run.y))  # fmt: skip
 
         if not resumed and run.finite:
             run.st[ST_H] = kernels.initial_step_follower(

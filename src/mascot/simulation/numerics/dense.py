@@ -4,7 +4,7 @@ Three interpolants: the cubic Hermite one from the values and derivatives at bot
 output grid), SciPy's 4th-order one of RK45 (``RK45_P``: what a neighbour reads of an RK45 solve),
 and DOP853's own 7th-order one (three more stages, ``dop853_rows``). A ``Feed`` holds recorded steps
 of one or more followers' x and v (a value and seven coefficient rows each) and ``feed_value``
-reads them at any time: the neighbours of a follower solved alone (``advance_follower``) and of
+reads them at any time: the neighbours of a follower solved alone (``advance_coupled``) and of
 the followers being refined (``advance_multirate``).
 """
 

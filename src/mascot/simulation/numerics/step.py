@@ -1,7 +1,7 @@
 """One explicit Runge-Kutta step over a contiguous block of states, with its error norm.
 
 The block is what a loop integrates: every state of the network, or one follower's states
-gathered together (``advance_follower``), or the followers being refined (``advance_multirate``).
+gathered together (``advance_coupled``), or the followers being refined (``advance_multirate``).
 The right-hand side is reached through ``evaluate(ctx, t, block_state, block_derivative, sig)``:
 the loop's own function, which scatters the block into the full state, supplies what the block
 reads from outside it (neighbours' x and v from their dense output) and gathers the derivative.
