@@ -37,18 +37,7 @@ from ._byfollower import Coupled
 from ._monitor import DIVERGED, MAX_STEPS, RUNNING, STEP_TOO_SMALL, SUCCESS, classify_failure, record_agents
 from .numerics.control import accepted_factor, exponent, smallest_step
 from .numerics.dense import FEED_ROWS, Feed, dop853_rows, fill_grid, record_rows
-from .numerics.step import (
-    ST_ERR_PREVIOUS,
-    ST_GRID,
-    ST_H,
-    ST_REJECTED,
-    ST_STATUS,
-    ST_STEPS,
-    ST_T,
-    error_norm,
-    rk_stages,
-    take,
-)
+from .numerics.step import ST_GRID, error_norm, resume, rk_stages, save, take
 from .numerics.tableaux import DENSE_DOP853
 
 # Layout of the multirate statistics array.
@@ -219,12 +208,8 @@ def advance_multirate(net, y, fy, st, t_end, t_pause, grid, out, opts, mon, layo
     scratch_deriv = np.empty(size)
     no_sig = np.empty((0, 0))
     expo = exponent(tab)
-    err_previous = st[ST_ERR_PREVIOUS]
     stamp = 0
-    t = st[ST_T]
-    h = st[ST_H]
-    steps = int(st[ST_STEPS])
-    refined = int(st[ST_REJECTED])
+    t, h, steps, refined, err_previous = resume(st)
     h_next = h
     status = RUNNING
     while True:
@@ -317,9 +302,4 @@ def advance_multirate(net, y, fy, st, t_end, t_pause, grid, out, opts, mon, layo
     if status != RUNNING and status != SUCCESS:
         # Stopped partway through a macro step: the rows of the grid every follower has passed.
         st[ST_GRID] = gi.min()
-    st[ST_T] = t
-    st[ST_H] = h
-    st[ST_STATUS] = status
-    st[ST_STEPS] = steps
-    st[ST_REJECTED] = refined
-    st[ST_ERR_PREVIOUS] = err_previous
+    save(st, t, h, status, steps, refined, err_previous)

@@ -27,17 +27,7 @@ from ._generated import finish, record, rhs, rhs_held
 from ._monitor import DIVERGED, MAX_STEPS, RUNNING, SUCCESS, classify_failure, record_step
 from .numerics.control import smallest_step
 from .numerics.dense import dop853_rows, fill_grid, keep_step
-from .numerics.step import (
-    ST_ERR_PREVIOUS,
-    ST_GRID,
-    ST_H,
-    ST_REJECTED,
-    ST_STATUS,
-    ST_STEPS,
-    ST_T,
-    attempt,
-    take,
-)
+from .numerics.step import ST_GRID, attempt, resume, save, take
 from .numerics.tableaux import DENSE_DOP853
 
 
@@ -107,12 +97,8 @@ def advance(ctx, y, fy, st, t_end, t_pause, grid, out, opts, mon, block):
     no_sig = np.empty((0, 0))
     dense7 = tab.dense_kind == DENSE_DOP853
     recording = block.rec_t.size > 0
-    t = st[ST_T]
-    h = st[ST_H]
+    t, h, steps, rejected, err_previous = resume(st)
     gi = int(st[ST_GRID])
-    steps = int(st[ST_STEPS])
-    rejected = int(st[ST_REJECTED])
-    err_previous = st[ST_ERR_PREVIOUS]
     status = RUNNING
     failed = False
     while True:
@@ -156,10 +142,5 @@ def advance(ctx, y, fy, st, t_end, t_pause, grid, out, opts, mon, block):
     finish(ctx, y)
     if failed:
         status = classify_failure(status, t, y, fy, mon)
-    st[ST_T] = t
-    st[ST_H] = h
     st[ST_GRID] = gi
-    st[ST_STATUS] = status
-    st[ST_STEPS] = steps
-    st[ST_REJECTED] = rejected
-    st[ST_ERR_PREVIOUS] = err_previous
+    save(st, t, h, status, steps, rejected, err_previous)

@@ -29,6 +29,23 @@ ST_T, ST_H, ST_GRID, ST_STATUS, ST_STEPS, ST_REJECTED, ST_ERR_PREVIOUS = range(7
 ST_SIZE = 7
 
 
+@njit(cache=True, inline="always")
+def resume(st):
+    """(t, h, steps, rejected, err_previous) of a solver state, to go on from."""
+    return st[ST_T], st[ST_H], int(st[ST_STEPS]), int(st[ST_REJECTED]), st[ST_ERR_PREVIOUS]
+
+
+@njit(cache=True, inline="always")
+def save(st, t, h, status, steps, rejected, err_previous):
+    """Write back what ``resume`` reads, and the status (the grid row is each loop's own)."""
+    st[ST_T] = t
+    st[ST_H] = h
+    st[ST_STATUS] = status
+    st[ST_STEPS] = steps
+    st[ST_REJECTED] = rejected
+    st[ST_ERR_PREVIOUS] = err_previous
+
+
 class StepOptions(NamedTuple):
     """What a loop's steps obey: the tableau, the tolerances, the step cap (0: none) and the
     bound on |state| beyond which a solve stops as diverged."""
