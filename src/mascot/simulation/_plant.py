@@ -423,9 +423,11 @@ def _loop_source() -> str:
     for suffix, hooks, generic in _KINDS:
         renames = {func.__name__: func.__name__ + suffix for func in _GENERIC}
         renames.update({slot: hook for slot, hook in zip(("evaluate", "record", "finish"), hooks, strict=True) if hook})
-        # The trial step and its stages inlined into the loop (bench/handwritten.py: 1.55 times the
-        # hand-written loop as calls, 1.34 inlined; 1.36 as calls compiled without reference counting).
-        parts += [_copied(func, func.__name__ + suffix, renames, "" if func in _CALLED else ', inline="always"')
+        # The trial step and its stages hold no array past their call and allocate none: compiled
+        # without reference counting (as rhs, see _TEMPLATE), and called, not inlined, so that the
+        # multirate and by-follower loops share one copy. bench/handwritten.py: 1.38 times the
+        # hand-written loop (1.55 counted, 1.34 inlined at 18 % more compile time; 1.21 at 70a75a6).
+        parts += [_copied(func, func.__name__ + suffix, renames, "" if func in _CALLED else ", _nrt=False")
                   for func in generic]  # fmt: skip
     parts += [_copied(func, func.__name__, {}, ', inline="always"') for func in _HOOKS]
     for loop, suffix in _LOOPS:
