@@ -26,7 +26,7 @@ from numba import njit
 from ._generated import finish, record, rhs, rhs_held
 from ._monitor import DIVERGED, MAX_STEPS, RUNNING, SUCCESS, classify_failure, record_step
 from .numerics.control import smallest_step
-from .numerics.dense import dop853_rows, fill_grid, keep_step
+from .numerics.dense import FEED_ROWS, dop853_rows, fill_grid, keep_step
 from .numerics.step import ST_GRID, attempt, resume, save, take
 from .numerics.tableaux import DENSE_DOP853
 
@@ -49,7 +49,7 @@ class Block(NamedTuple):
 @njit(cache=True)
 def whole(size):
     """The ``Block`` of every state, with no record."""
-    return Block(np.arange(size), np.empty(0), np.empty(0), np.zeros((0, 2, 8)), np.zeros(1, np.int64), 0, 0)
+    return Block(np.arange(size), np.empty(0), np.empty(0), np.zeros((0, 2, FEED_ROWS)), np.zeros(1, np.int64), 0, 0)
 
 
 class Network(NamedTuple):
