@@ -52,8 +52,8 @@ _TEMPLATE_EXPORTS = (
 # The loops whose source is copied into every generated module (see ``_loop_source``): the
 # functions that reach the closed loop through ``evaluate`` (one copy per kind of loop, named
 # with the kind's suffix), the kinds' own functions (inlined), and the loops of one kind.
-_GENERIC = (initial_step, rk_stages, attempt, dop853_rows, _solver.advance)
-_CALLED = (initial_step, _solver.advance)  # called from Python: not inlined
+_GENERIC = (initial_step, rk_stages, attempt, dop853_rows, _solver.steps_until, _solver.advance)
+_CALLED = (initial_step, _solver.advance)  # called from Python, and they allocate
 _KINDS = (
     ("", ("evaluate_network", "record_network", "finish_network"), _GENERIC),
     ("_held", ("evaluate_held", "record_network", "finish_network"), _GENERIC[1:]),
@@ -423,10 +423,12 @@ def _loop_source() -> str:
     for suffix, hooks, generic in _KINDS:
         renames = {func.__name__: func.__name__ + suffix for func in _GENERIC}
         renames.update({slot: hook for slot, hook in zip(("evaluate", "record", "finish"), hooks, strict=True) if hook})
-        # The trial step and its stages hold no array past their call and allocate none: compiled
-        # without reference counting (as rhs, see _TEMPLATE), and called, not inlined, so that the
-        # multirate and by-follower loops share one copy. bench/handwritten.py: 1.38 times the
-        # hand-written loop (1.55 counted, 1.34 inlined at 18 % more compile time; 1.21 at 70a75a6).
+        # The step loop, the trial step and its stages hold no array past their call and allocate
+        # none: compiled without reference counting (as rhs, see _TEMPLATE), and called, not
+        # inlined, so that the multirate and by-follower loops share one copy. A counted step loop
+        # pays an atomic increment and decrement per array of the monitor, the block and the
+        # options it passes on, every step: bench/handwritten.py 1.38 times the hand-written loop
+        # with it, 1.20 without (1.21 at 70a75a6).
         parts += [_copied(func, func.__name__ + suffix, renames, "" if func in _CALLED else ", _nrt=False")
                   for func in generic]  # fmt: skip
     parts += [_copied(func, func.__name__, {}, ', inline="always"') for func in _HOOKS]

@@ -27,7 +27,7 @@ from ._generated import finish, record, rhs, rhs_held
 from ._monitor import DIVERGED, MAX_STEPS, RUNNING, SUCCESS, classify_failure, record_step
 from .numerics.control import smallest_step
 from .numerics.dense import FEED_ROWS, dop853_rows, fill_grid, keep_step
-from .numerics.step import ST_GRID, attempt, resume, save, take
+from .numerics.step import ST_GRID, ST_STATUS, ST_T, attempt, resume, save, take
 from .numerics.tableaux import DENSE_DOP853
 
 
@@ -75,12 +75,30 @@ def finish_network(ctx, y):
     return None
 
 
+class Scratch(NamedTuple):
+    """The work arrays of ``advance`` for a block of m states: the stage derivatives ``k`` (with
+    DOP853's extra stages), the dense rows, the new state, one stage and the stage sums."""
+
+    k: np.ndarray
+    dense: np.ndarray
+    y_new: np.ndarray
+    stage: np.ndarray
+    sums: np.ndarray
+    no_sig: np.ndarray
+
+
+@njit(cache=True)
+def scratch(tab, m):
+    """The ``Scratch`` of a block of m states stepped with tableau ``tab``."""
+    k = np.empty((tab.b.size + 1 + tab.c_extra.size, m))
+    return Scratch(k, np.empty((tab.d.shape[0] + 3, m)), np.empty(m), np.empty(m), np.empty(m), np.empty((0, 0)))
+
+
 def advance(ctx, y, fy, st, t_end, t_pause, grid, out, opts, mon, block):
     """Integrate ``block``'s states from st[ST_T] until t_end (or the first step past t_pause);
     y, fy (full length) updated in place; ``out[g]`` receives them at ``grid[g]`` for every grid
     time passed; ``opts`` a ``StepOptions``; ``mon`` what ``record`` watches (its signals
     receive those of every trial step); ``st`` the solver state (``ST_*``), read and written."""
-    tab = opts.tab
     own = block.own
     m = own.size
     yl = np.empty(m)
@@ -88,15 +106,33 @@ def advance(ctx, y, fy, st, t_end, t_pause, grid, out, opts, mon, block):
     for q in range(m):
         yl[q] = y[own[q]]
         fl[q] = fy[own[q]]
-    n_stages = tab.b.size
-    k = np.empty((n_stages + 1 + tab.c_extra.size, m))
-    dense = np.empty((tab.d.shape[0] + 3, m))
-    y_new = np.empty(m)
-    stage = np.empty(m)
-    sums = np.empty(m)
-    no_sig = np.empty((0, 0))
+    failed = steps_until(ctx, yl, fl, st, t_end, t_pause, grid, out, opts, mon, block, scratch(opts.tab, m))
+    for q in range(m):
+        y[own[q]] = yl[q]
+        fy[own[q]] = fl[q]
+    finish(ctx, y)
+    if failed:
+        st[ST_STATUS] = classify_failure(int(st[ST_STATUS]), st[ST_T], y, fy, mon)
+
+
+def steps_until(ctx, y, fy, st, t_end, t_pause, grid, out, opts, mon, block, work):
+    """The steps of ``advance`` over the block's own states ``y``, ``fy`` (gathered there); whether
+    the solve failed (its status, in ``st``, still to be named by ``classify_failure``).
+
+    Compiled without reference counting (see ``_plant._loop_source``): each step passes the
+    monitor, the block and the options on, and counting their arrays' references cost 15 % of a
+    Case 1 solve."""
+    tab = opts.tab
+    own = block.own
+    k = work.k
+    dense = work.dense
+    y_new = work.y_new
+    f_new = k[tab.b.size]
+    sig = mon.signals
+    rec_n = block.rec_n
+    rec_size = block.rec_t.size
     dense7 = tab.dense_kind == DENSE_DOP853
-    recording = block.rec_t.size > 0
+    recording = rec_size > 0
     t, h, steps, rejected, err_previous = resume(st)
     gi = int(st[ST_GRID])
     status = RUNNING
@@ -108,11 +144,11 @@ def advance(ctx, y, fy, st, t_end, t_pause, grid, out, opts, mon, block):
         if opts.max_steps > 0 and steps >= opts.max_steps:
             status = MAX_STEPS
             break
-        if t > t_pause or (recording and block.rec_n[0] >= block.rec_t.size):
+        if t > t_pause or (recording and rec_n[0] >= rec_size):
             break
         status, t_new, hh, h, err_previous, rejections = attempt(
-            ctx, t, h, t_end, smallest_step(t, t_end), yl, fl, k, y_new, stage, sums, opts, mon.signals, no_sig,
-            err_previous,
+            ctx, t, h, t_end, smallest_step(t, t_end), y, fy, k, y_new, work.stage, work.sums, opts, sig,
+            work.no_sig, err_previous,
         )  # fmt: skip
         rejected += rejections
         if status != RUNNING:
@@ -126,21 +162,16 @@ def advance(ctx, y, fy, st, t_end, t_pause, grid, out, opts, mon, block):
         if status != RUNNING:
             break
         if dense7 and (recording or (gi < grid.size and grid[gi] <= t_new)):
-            dop853_rows(ctx, t, hh, yl, fl, y_new, k, dense, stage, sums, tab, no_sig)
+            dop853_rows(ctx, t, hh, y, fy, y_new, k, dense, work.stage, work.sums, tab, work.no_sig)
         if recording:
-            keep_step(block, t, hh, yl, k, dense, dense7)
-        gi = fill_grid(out, own, grid, gi, t, hh, t_new, yl, fl, y_new, k[n_stages], dense, dense7)
+            keep_step(block, t, hh, y, k, dense, dense7)
+        gi = fill_grid(out, own, grid, gi, t, hh, t_new, y, fy, y_new, f_new, dense, dense7)
         t = t_new
         steps += 1
-        if take(yl, fl, y_new, k[n_stages], opts.max_abs):
+        if take(y, fy, y_new, f_new, opts.max_abs):
             status = DIVERGED
             failed = True
             break
-    for q in range(m):
-        y[own[q]] = yl[q]
-        fy[own[q]] = fl[q]
-    finish(ctx, y)
-    if failed:
-        status = classify_failure(status, t, y, fy, mon)
     st[ST_GRID] = gi
     save(st, t, h, status, steps, rejected, err_previous)
+    return failed
