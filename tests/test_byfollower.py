@@ -9,6 +9,7 @@ import pytest
 
 import mascot
 from mascot.analysis.studies import row_outcome
+from mascot.cases import fixed_gain_controller
 from mascot.simulation.batch import simulate_batch
 from mascot.simulation.byfollower import follower_order, sharing_groups, simulate_by_follower
 from mascot.studies import SweepError, builtin_sweep, loads_sweep, read_table, run_sweep
@@ -114,11 +115,58 @@ def test_by_follower_refuses_what_it_does_not_do():
     problem, controller = mascot.case1(), mascot.paper_controller()
     with pytest.raises(ValueError, match="solver.multirate"):
         simulate_by_follower(problem, controller, [{}], t1=1.0, solver=mascot.SolverOptions(multirate=True))
-    with pytest.raises(ValueError, match="implementation: follower-by-follower solves are for the continuous loop"):
+    with pytest.raises(ValueError, match="controller.alpha_dot: 'exact'"):
         digital = mascot.Implementation(sample_period=0.01)
         simulate_by_follower(problem, controller, [{}], t1=1.0, implementation=digital)
-    with pytest.raises(ValueError, match=r"variations: implementation.<field>"):
-        simulate_by_follower(problem, controller, [{"implementation.delay": 0.01}], t1=1.0)
+    with pytest.raises(TypeError, match="implementation: expected an Implementation"):
+        simulate_by_follower(problem, controller, [{}], t1=1.0, implementation={"sample_period": 0.01})
+
+
+def _digital_pair(implementation, variations, t1, solver=None):
+    """The same digital runs solved whole and follower by follower (Case 1, known-direction
+    baseline with the filtered alpha-dot: it tracks under sampling at 1 ms)."""
+    problem = mascot.case1()
+    controller = replace(fixed_gain_controller(), alpha_dot="filtered")
+    options = dict(t1=t1, implementation=implementation, keep_results=True, solver=solver)
+    whole = simulate_batch(problem, controller, variations, **options)
+    split = simulate_by_follower(problem, controller, variations, **options)
+    return whole.results, split.results
+
+
+def test_by_follower_digital_runs_agree_with_the_whole_network_sample_for_sample():
+    # Noise, event-triggered broadcasts, a link delay of two samples and 10 % losses: each follower
+    # solved alone takes the same samples, measures the same values and sends at the same samples.
+    impl = mascot.Implementation(sample_period=1e-3, noise_x=1e-4, trigger="event", trigger_c0=1e-4, delay=2e-3,
+                                 loss=0.1, seed=3)  # fmt: skip
+    solver = mascot.SolverOptions(method="DOP853", rtol=1e-10, atol=1e-12)
+    whole, split = _digital_pair(impl, [{}, {"controller.rho1": 40.0}], 1.0, solver)
+    for a, b in zip(whole, split, strict=True):
+        assert a.status == b.status == "success"
+        assert b.attrs["solve"] == "by_follower" and b.attrs["implementation_sample_period"] == 1e-3
+        np.testing.assert_allclose(b.x, a.x, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(b["u"], a["u"], rtol=0, atol=1e-8)
+        np.testing.assert_allclose(b["x_measured"], a["x_measured"], rtol=0, atol=1e-10)
+        np.testing.assert_array_equal(b.sampled.sent, a.sampled.sent)
+        np.testing.assert_array_equal(b.sampled.messages_arrived, a.sampled.messages_arrived)
+        np.testing.assert_allclose(b.sampled.received["x"], a.sampled.received["x"], rtol=0, atol=1e-10)
+        assert b.stats["samples"] == a.stats["samples"] == 1000
+        assert b.stats["transmissions"] == a.stats["transmissions"] < 4000  # events: not every sample
+        np.testing.assert_allclose(b.extrema.peak["u"], a.extrema.peak["u"], rtol=1e-8)
+
+
+def test_a_digital_run_that_escapes_stops_by_follower_where_the_whole_network_does():
+    # Scheme 1 with the filtered alpha-dot, sampled at 0.1 ms: follower 4 escapes at about 0.254 s.
+    problem, controller = mascot.case1(), mascot.Scheme1(alpha_dot="filtered")
+    impl = mascot.Implementation(sample_period=1e-4)
+    whole = simulate_batch(problem, controller, [{}], t1=3.0, implementation=impl, keep_results=True).results[0]
+    split = simulate_by_follower(problem, controller, [{}], t1=3.0, implementation=impl, keep_results=True)
+    alone = split.results[0]
+    assert whole.status == alone.status == "escaped"
+    assert alone.stats["failing_agent"] == whole.stats["failing_agent"] == 4
+    assert abs(alone.stats["t_final"] - whole.stats["t_final"]) < 1e-3
+    assert alone.t.size == whole.t.size and alone.stats["samples"] == whole.stats["samples"]
+    np.testing.assert_allclose(alone.x, whole.x, rtol=1e-6, atol=1e-9)
+    assert split.rows[0]["failing_agent"] == 4
 
 
 SMALL = """
@@ -152,9 +200,7 @@ def test_a_sweep_solved_by_follower_gives_the_classes_of_the_whole_network_solve
 def test_sweep_files_check_the_solve_setting():
     with pytest.raises(SweepError, match=r"solve: unknown option 'follower'"):
         loads_sweep(SMALL + 'solve = "follower"\n')
-    digital = 'base = "case1-digital"\nsolve = "by_follower"\n'
-    with pytest.raises(SweepError, match="solve: by_follower solves the continuous loop"):
-        loads_sweep(digital)
+    assert loads_sweep('base = "case1-digital"\nsolve = "by_follower"\n').by_follower
 
 
 def test_a_run_is_the_same_alone_or_in_a_group_whatever_its_checkpoints(monkeypatch):

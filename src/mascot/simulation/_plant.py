@@ -56,11 +56,11 @@ _GENERIC = (initial_step, rk_stages, attempt, dop853_rows, _solver.steps_until, 
 _CALLED = (initial_step, _solver.advance)  # called from Python, and they allocate
 _KINDS = (
     ("", ("evaluate_network", "record_network", "finish_network"), _GENERIC),
-    ("_held", ("evaluate_held", "record_network", "finish_network"), _GENERIC[1:]),
+    ("_held", ("evaluate_held", "record_coupled", "finish_coupled"), _GENERIC[1:]),
     ("_coupled", ("evaluate_coupled", "record_coupled", "finish_coupled"), _GENERIC),
 )
 _HOOKS = (
-    _solver.evaluate_network, _solver.evaluate_held, _solver.record_network, _solver.finish_network,
+    _solver.evaluate_network, _sampled.evaluate_held, _solver.record_network, _solver.finish_network,
     _byfollower.evaluate_coupled, _byfollower.record_coupled, _byfollower.finish_coupled,
 )  # fmt: skip
 _LOOPS = (
@@ -262,21 +262,22 @@ def derive(times, states, p, signals, derivatives, counters):
         rhs(times[k], states[k], p, derivatives[k], signals[k], counters)
 
 
-# A digital controller's loop between samples: u held (p[3] is its ``Sampler``). With the plant's
+# A digital controller's loop between samples: u held (p[3] is its ``Sampler``), for the followers
+# ``agents`` (every one, or one solved alone: the held input decouples them). With the plant's
 # states alone (Euler discretisation) the controller's signals are those of the last sample;
 # with every state, the kernel runs on the held measurements (its sampled blocks frozen).
 @njit(cache=CACHE, _nrt=not LEAN)
-def rhs_held(t, y, p, dy, sig, counters):
+def rhs_held(t, y, p, dy, sig, counters, agents):
     plant, q, work, S = p
 {_PROLOGUE_STATES}{_PROLOGUE_PLANT}\
-    for i in range(n):
+    for i in agents:
         xdot[i] = a1[i] * v[i] + fx[i] + d1x[i]
         gd[i] = gx[i] + d2x[i]
         dy[i] = xdot[i]
     counters[0] += 1.0
     write_sig = sig.shape[0] > 0
     if y.size > 2 * n:
-        env = Env(S.xm, S.vm, S.zeros, S.zeros, S.lead, nussbaum, S.x_nb, S.v_nb, plant.followers)
+        env = Env(S.xm, S.vm, S.zeros, S.zeros, S.lead, nussbaum, S.x_nb, S.v_nb, agents)
         tc = S.clock[0] if S.euler else t
         controller_kernel(tc, y[2 * n :], plant, env, q, dy[2 * n :], S.u_scratch, sig[N_PLANT_SIGNALS:], counters)
         if not S.euler:
@@ -285,10 +286,10 @@ def rhs_held(t, y, p, dy, sig, counters):
                     dy[2 * n + j] = 0.0
     elif write_sig:
         for r in range(S.sigc.shape[0]):
-            for i in range(n):
+            for i in agents:
                 sig[N_PLANT_SIGNALS + r, i] = S.sigc[r, i]
     u = S.u
-    for i in range(n):
+    for i in agents:
 {_EPILOGUE.format(comment="")}"""
 
 

@@ -16,15 +16,18 @@ noise: stream 1 and 2 the noise on x and v (normal draws use streams 11, 12 and 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from .._compiled import leader_eval
 from ..interface import Env
+from ._byfollower import Coupled
 from ._generated import advance_held, controller_kernel, nussbaum, rhs_held
 from ._monitor import DIVERGED, RUNNING, SUCCESS, classify_failure
-from ._solver import Network, whole
+from ._solver import Block, whole
+from .numerics.dense import no_feed
 from .numerics.step import ST_STATUS
 
 STREAM_X, STREAM_V, STREAM_LOSS = 1, 2, 3
@@ -76,6 +79,53 @@ def quantise(value, kind, q):
     j = math.floor(math.log(abs(value) * (1.0 - delta)) / math.log(q))
     level = math.pow(q, float(j))
     return level if value > 0.0 else -level
+
+
+class SampleGroup(NamedTuple):
+    """The followers a sample loop solves: every one (``simulate``), or one solved alone with the
+    followers it hears read from their own solves (``simulate_by_follower``). Between samples the
+    held input decouples the followers, so a group is stepped on its own as the block ``block``
+    (its states within the integrated span) through ``ctx`` (a ``Coupled`` with nobody fed).
+
+    ``controller``: the offsets (from 2n) of the group's controller states; ``heard``: the
+    followers whose x and v at sample k are ``xs[k]``, ``vs[k]`` (read before the sample is
+    taken); the group's own are written there when ``xs`` has rows."""
+
+    ctx: Coupled
+    block: Block
+    controller: np.ndarray
+    heard: np.ndarray
+    xs: np.ndarray
+    vs: np.ndarray
+
+
+def sample_group(p, counters, y, span, n, agents, own, controller, heard, xs, vs) -> SampleGroup:
+    """The ``SampleGroup`` of followers ``agents`` (of n) with states ``own`` (indices below ``span``)."""
+    agents = np.ascontiguousarray(agents, dtype=np.int64)
+    own = np.ascontiguousarray(own, dtype=np.int64)
+    nobody = np.zeros(0, dtype=np.int64)
+    ctx = Coupled(p, counters, agents, agents, own, nobody, nobody, n, no_feed(False), y[:span].copy(), np.zeros(span))
+    return SampleGroup(ctx, whole(span)._replace(own=own), np.ascontiguousarray(controller, dtype=np.int64),
+                       np.ascontiguousarray(heard, dtype=np.int64), xs, vs)  # fmt: skip
+
+
+def network_group(p, counters, y, span, n) -> SampleGroup:
+    """Every follower, every state of the span (the whole network's sample loop)."""
+    empty = np.zeros((0, n))
+    return sample_group(p, counters, y, span, n, np.arange(n), np.arange(span), np.arange(y.size - 2 * n),
+                        np.zeros(0, np.int64), empty, empty)  # fmt: skip
+
+
+def evaluate_held(ctx, t, y, dy, sig):
+    """The held closed loop of the block's followers (``Coupled``: the block into the full
+    state, its derivative back)."""
+    stage = ctx.stage
+    block = ctx.block
+    for q in range(block.size):
+        stage[block[q]] = y[q]
+    rhs_held(t, stage, ctx.p, ctx.deriv, sig, ctx.counters, ctx.agents)
+    for q in range(block.size):
+        dy[q] = ctx.deriv[block[q]]
 
 
 def measure_and_communicate(k, tk, y, plant, S):
@@ -140,11 +190,11 @@ def measure_and_communicate(k, tk, y, plant, S):
                     S.lead[r, e - n_edges] = S.buf_lead[ms, r]
 
 
-def run_sampled(y, fy, st, t1, k_stop, grid, out, p, opts, counters, mon):
+def run_sampled(y, fy, st, t1, k_stop, grid, out, p, opts, counters, mon, group):
     """Samples S.progress[0] to k_stop - 1: measure, communicate, run the controller, hold u, integrate.
 
-    ``opts``: the ``StepOptions`` of the solves between samples. Returns RUNNING when it paused at
-    k_stop (call again to resume), else the final status.
+    ``opts``: the ``StepOptions`` of the solves between samples; ``group``: the ``SampleGroup``
+    solved. Returns RUNNING when it paused at k_stop (call again to resume), else the final status.
     """
     plant, q, work, S = p
     n = plant.n
@@ -155,21 +205,28 @@ def run_sampled(y, fy, st, t1, k_stop, grid, out, p, opts, counters, mon):
     integrand_rows = mon.integrand_rows
     previous = mon.previous
     period = S.period
+    agents = group.ctx.agents
+    recording = group.xs.shape[0] > 0
     status = RUNNING
     finished = False
     gr = S.progress[1]
-    net = Network(p, counters)
-    block = whole(span)
     for k in range(S.progress[0], min(S.n_samples, k_stop)):
         tk = S.t0 + k * period
         t_next = S.t0 + (k + 1) * period
         last = k == S.n_samples - 1 or t_next >= t1
         if last:
             t_next = t1
+        for j in group.heard:
+            y[j] = group.xs[k, j]
+            y[n + j] = group.vs[k, j]
+        if recording:
+            for i in agents:
+                group.xs[k, i] = y[i]
+                group.vs[k, i] = y[n + i]
         measure_and_communicate(k, tk, y, plant, S)
-        env = Env(S.xm, S.vm, S.zeros, S.zeros, S.lead, nussbaum, S.x_nb, S.v_nb, plant.followers)
+        env = Env(S.xm, S.vm, S.zeros, S.zeros, S.lead, nussbaum, S.x_nb, S.v_nb, agents)
         controller_kernel(tk, y[ps:], plant, env, q, S.dyc, S.u_raw, S.sigc, counters)
-        for i in range(n):
+        for i in agents:
             u = S.u_raw[i]
             if S.rate[i] > 0.0:
                 step = S.rate[i] * period
@@ -194,12 +251,12 @@ def run_sampled(y, fy, st, t1, k_stop, grid, out, p, opts, counters, mon):
                     out[gr, j] = y[j]
             gr += 1
         # Restart at t_k with the new u: its derivative, and the integrands' values after the jump.
-        rhs_held(tk, y[:span], p, fy[:span], sig, counters)
-        for i in range(n):
+        rhs_held(tk, y[:span], p, fy[:span], sig, counters, agents)
+        for i in agents:
             previous[0, i] = abs(sig[integrand_rows[0], i])
             previous[1, i] = sig[integrand_rows[1], i]
         st[ST_STATUS] = RUNNING
-        advance_held(net, y[:span], fy[:span], st, t_next, t_next, grid, out, opts, mon, block)
+        advance_held(group.ctx, y[:span], fy[:span], st, t_next, t_next, grid, out, opts, mon, group.block)
         status = int(st[ST_STATUS])
         S.progress[0] = k + 1
         S.progress[1] = gr
@@ -207,13 +264,13 @@ def run_sampled(y, fy, st, t1, k_stop, grid, out, p, opts, counters, mon):
             break
         # The controller's update from t_k to t_k+1 (Euler; with "hold", only its sampled blocks).
         bad = False
-        for j in range(size - ps):
+        for j in group.controller:
             if S.euler or S.discrete[j]:
                 y[ps + j] += period * S.dyc[j]
             if not (abs(y[ps + j]) <= opts.max_abs):
                 bad = True
         if bad:
-            rhs_held(t_next, y[:span], p, fy[:span], sig, counters)
+            rhs_held(t_next, y[:span], p, fy[:span], sig, counters, agents)
             status = classify_failure(DIVERGED, t_next, y, fy, mon)
             st[ST_STATUS] = status
             break
@@ -241,4 +298,4 @@ def derive_held(times, states, p, signals, derivatives, counters):
         for e in range(S.x_nb.size):
             S.x_nb[e] = S.rec_x_nb[g, e]
             S.v_nb[e] = S.rec_v_nb[g, e]
-        rhs_held(times[g], states[g], p, derivatives[g], signals[g], counters)
+        rhs_held(times[g], states[g], p, derivatives[g], signals[g], counters, plant.followers)

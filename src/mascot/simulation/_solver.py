@@ -11,7 +11,8 @@ uninterrupted run (used for progress bars). A step size that is not finite, or t
 stop.
 
 What a kind of loop reads of the closed loop is its ``evaluate``, ``record`` and ``finish``
-(here: the whole network's ``rhs``, or ``rhs_held`` between a digital controller's samples).
+(here: the whole network's ``rhs``; ``_sampled.evaluate_held`` between a digital controller's
+samples).
 ``_plant.py`` copies ``advance`` and the numerics it calls into each generated module once per
 kind, with those three bound; ``rhs`` is then a global numba inlines and caches on disk.
 """
@@ -23,7 +24,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ._generated import finish, record, rhs, rhs_held
+from ._generated import finish, record, rhs
 from ._monitor import DIVERGED, MAX_STEPS, RUNNING, SUCCESS, classify_failure, record_step
 from .numerics.control import smallest_step
 from .numerics.dense import FEED_ROWS, dop853_rows, fill_grid, keep_step
@@ -61,10 +62,6 @@ class Network(NamedTuple):
 
 def evaluate_network(ctx, t, y, dy, sig):
     rhs(t, y, ctx.p, dy, sig, ctx.counters)
-
-
-def evaluate_held(ctx, t, y, dy, sig):
-    rhs_held(t, y, ctx.p, dy, sig, ctx.counters)
 
 
 def record_network(ctx, t_new, y_new, slot, mon):

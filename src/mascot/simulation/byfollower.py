@@ -30,17 +30,28 @@ import numpy as np
 
 from ..control.base import Controller
 from ..problem.problem import Problem
-from . import _byfollower
+from . import _byfollower, _sampled
 from ._engine import initial_state, kernels_for
 from ._monitor import D_LAST, NON_FINITE, PER_RUN, RUNNING, SUCCESS
 from ._solver import Block
-from .batch import BatchResult, _row, apply_variation, check_same_structure
-from .implementation import Implementation
-from .numerics.dense import FEED_ROWS, Feed
+from .batch import BatchResult, _row, apply_implementation, apply_variation, check_same_structure
+from .implementation import Implementation, pack_sampler
+from .numerics.dense import FEED_ROWS, Feed, no_feed
 from .numerics.step import ST_GRID, ST_H, ST_REJECTED, ST_STATUS, ST_STEPS, ST_T
 from .numerics.tableaux import DENSE_DOP853
 from .result import SimulationResult
-from .simulate import SolverOptions, _grid, _Run, check_call, finish_run, multirate_arrays, run_attrs, start_run
+from .simulate import (
+    SolverOptions,
+    _grid,
+    _Run,
+    attach_sampler,
+    check_call,
+    finish_run,
+    multirate_arrays,
+    run_attrs,
+    sampled_record,
+    start_run,
+)
 
 __all__ = ["simulate_by_follower", "follower_order", "sharing_groups"]
 
@@ -159,13 +170,19 @@ def simulate_by_follower(
     problem, controller : Problem, Controller
         The base run; the graph must have no cycle through the followers.
     variations : sequence of dict
-        Per run, the settings that differ (keys as in ``simulate_batch``).
+        Per run, the settings that differ (keys as in ``simulate_batch``, ``implementation.<field>``
+        included).
     t1, t0, saveat, solver
         As in ``simulate`` (RK45 or DOP853; not ``multirate``).
     keep_results : bool
         Also return each run's ``SimulationResult``.
     implementation : Implementation, optional
-        Only the continuous loop (a digital or networked controller is refused).
+        A digital, networked controller for every run, as in ``simulate``. Between two samples the
+        held input decouples the followers, and at a sample a follower's controller reads what its
+        neighbours measured and sent then: each follower is solved on its own through every sample,
+        reading the states at the sample instants of the followers it hears from their solves. Its
+        first step is the length of one sample period (the whole network's starting-step rule
+        would read every follower).
 
     Returns
     -------
@@ -178,68 +195,90 @@ def simulate_by_follower(
     solver, t0, t1 = check_call(problem, controller, solver, t0, t1)
     if solver.multirate:
         raise ValueError("solver.multirate: follower-by-follower solves give every follower its own steps already")
-    if implementation is not None and implementation.sampled:
-        raise ValueError(
-            "implementation: follower-by-follower solves are for the continuous loop; a digital or networked "
-            "controller couples the followers through its samples (use simulate_batch)"
-        )
-    if any(k.startswith("implementation.") for v in variations for k in v):
-        raise ValueError("variations: implementation.<field> settings need simulate_batch (a digital controller)")
-    n = problem.n
-    upstream = _upstream(problem)
-    order = follower_order(problem)
-    grid = _grid(float(t0), float(t1), saveat)
-    opts = solver.step_options()
-    pairs = [apply_variation(problem, controller, v) for v in variations]
-    for variation, (prob, _) in zip(variations, pairs, strict=True):
-        check_same_structure(problem, prob, variation)
-    held = {cls for _, ctrl in pairs for cls in ctrl.nussbaum_functions()}
-    kernels = kernels_for(problem, controller, nussbaums=tuple(held))
-    size = initial_state(problem, controller).size
-    own_ptr, own_idx, child_ptr, _, _ = multirate_arrays(problem, controller, size)
-    indptr, indices, _ = problem.graph.csr
-    heard = [np.unique(indices[indptr[i] : indptr[i + 1]]).astype(np.int64) for i in range(n)]
-    listened = [child_ptr[i + 1] > child_ptr[i] for i in range(n)]
-    keys = [[_key(v, upstream[i], n) for i in range(n)] for v in variations]
-    solves: dict[tuple, _Solve] = {}
+    implementation = Implementation() if implementation is None else implementation
+    if not isinstance(implementation, Implementation):
+        raise TypeError(f"implementation: expected an Implementation, got {type(implementation).__name__}")
+    solves = _Solves(problem, controller, variations, solver, implementation, _grid(float(t0), float(t1), saveat),
+                     float(t0), float(t1))  # fmt: skip
+    rows: list[dict] = []
+    results: list[SimulationResult] | None = [] if keep_results else None
+    order = solves.order
+    for r, variation in enumerate(variations):
+        parts = {i: solves.solve(r, i, t1) for i in order}
+        stops = [(parts[i].t, order.index(i)) for i in order if parts[i].code != SUCCESS]
+        t_stop = min(stops)[0] if stops else t1
+        failing = order[min(stops)[1]] if stops else None
+        for i in order:
+            if i != failing and parts[i].t > t_stop:
+                parts[i] = solves.solve(r, i, t_stop)
+        result = _assemble(solves, r, parts, failing)
+        rows.append(_row(r, variation, result, solves.pairs[r][1]))
+        if results is not None:
+            results.append(result)
+    return BatchResult(rows, results, time.perf_counter() - start)
 
-    def solve(r: int, i: int, t_end: float) -> _Solve:
-        """Follower i of run r from t0 to t_end (or its own stop), its neighbours' solves done;
-        a solve to an earlier t_end resumes the full one's last checkpoint before it."""
-        memo = (i, keys[r][i], t_end)
-        if memo in solves:
-            return solves[memo]
-        # A full solve records its steps for listeners and keeps checkpoints for earlier stops,
-        # also when it ends early because a follower it hears stopped.
-        whole = t_end == t1
-        prob, ctrl = pairs[r]
-        feeds = [solves[(int(j), keys[r][int(j)], t1)] for j in heard[i]]
-        for heard_solve in feeds:
-            t_end = min(t_end, heard_solve.t)
-        own = own_idx[own_ptr[i] : own_ptr[i + 1]]
-        full = solves.get((i, keys[r][i], t1))
+
+class _Solves:
+    """The follower solves of a batch, each done once and shared by the runs that agree on it."""
+
+    def __init__(self, problem, controller, variations, solver, implementation, grid, t0, t1):
+        n = problem.n
+        self.problem, self.solver, self.grid, self.t0, self.t1 = problem, solver, grid, t0, t1
+        self.upstream = _upstream(problem)
+        self.order = follower_order(problem)
+        self.opts = solver.step_options()
+        self.impls = [apply_implementation(implementation, v) for v in variations]
+        pairs = []
+        for variation, impl in zip(variations, self.impls, strict=True):
+            prob, ctrl = apply_variation(problem, controller, variation)
+            check_same_structure(problem, prob, variation)
+            impl.check(prob, t0, t1)
+            pairs.append((prob, ctrl.for_sample_period(impl.sample_period)))
+        self.pairs = pairs
+        held = {cls for _, ctrl in pairs for cls in ctrl.nussbaum_functions()}
+        self.kernels = kernels_for(problem, controller, nussbaums=tuple(held))
+        size = initial_state(problem, controller).size
+        self.own_ptr, self.own_idx, child_ptr, _, _ = multirate_arrays(problem, controller, size)
+        indptr, indices, _ = problem.graph.csr
+        self.heard = [np.unique(indices[indptr[i] : indptr[i + 1]]).astype(np.int64) for i in range(n)]
+        self.listened = [child_ptr[i + 1] > child_ptr[i] for i in range(n)]
+        self.keys = [[_key(v, self.upstream[i], n) for i in range(n)] for v in variations]
+        self.done: dict[tuple, _Solve] = {}
+
+    def solve(self, r: int, i: int, t_end: float) -> _Solve:
+        """Follower i of run r from t0 to t_end (or its own stop), its neighbours' solves done."""
+        memo = (i, self.keys[r][i], t_end)
+        if memo not in self.done:
+            # A full solve records its steps for listeners and keeps checkpoints for earlier stops,
+            # also when it ends early because a follower it hears stopped.
+            whole = t_end == self.t1
+            feeds = [self.done[(int(j), self.keys[r][int(j)], self.t1)] for j in self.heard[i]]
+            t_end = min([t_end, *(heard_solve.t for heard_solve in feeds)])
+            own = self.own_idx[self.own_ptr[i] : self.own_ptr[i + 1]]
+            sampled = self.impls[r].sampled
+            self.done[memo] = (self._sampled if sampled else self._continuous)(r, i, t_end, feeds, own, whole)
+        return self.done[memo]
+
+    def _continuous(self, r: int, i: int, t_end: float, feeds: list, own: np.ndarray, whole: bool) -> _Solve:
+        """The continuous loop: neighbours read from the interpolants of their solves; a solve to
+        an earlier t_end resumes the full one's last checkpoint before it."""
+        kernels, grid, opts, t0, t1, n = self.kernels, self.grid, self.opts, self.t0, self.t1, self.problem.n
+        full = self.done.get((i, self.keys[r][i], t1))
         resumed = full is not None and bool(full.checkpoints) and full.checkpoints[0][0] <= t_end
         feed = _feed(feeds, opts.tab.dense_kind == DENSE_DOP853)
         if full is not None and resumed:
             run, cursor = _resume(full, t_end, grid)
             feed = feed._replace(cursor=cursor)
         else:
-            run = start_run(prob, ctrl, kernels, grid, t0, t1)
+            run = start_run(*self.pairs[r], kernels, grid, t0, t1)
             run.counters[:] = 0.0
             _watch_only(run, i, n)
-        agent = np.array([i], dtype=np.int64)
-        needed = np.concatenate([[i], heard[i]]).astype(np.int64)
-        sources = np.arange(heard[i].size)  # heard[i][r] is source r of the feed
-
-        def follower() -> _byfollower.Coupled:
-            return _byfollower.Coupled(run.p, run.counters, agent, needed, own, heard[i], sources, n, feed,
-                                       run.y.copy(), np.empty_like(run.y))  # fmt: skip
-
+        follower = _coupled(run, i, self.heard[i], own, n, feed)
         if not resumed and run.finite:
             run.st[ST_H] = kernels.initial_step_follower(
                 follower(), t0, run.y[own], run.fy[own], opts.rtol, opts.atol, opts.tab.error_order, t1 - t0
             )
-        capacity = _FIRST_RECORD if listened[i] and whole else 0
+        capacity = _FIRST_RECORD if self.listened[i] and whole else 0
         rec: tuple[np.ndarray, ...] = (np.empty(capacity), np.empty(capacity), np.zeros((capacity, 2, FEED_ROWS)))
         rec_n = np.zeros(1, dtype=np.int64)
         pauses = list(t0 + (t1 - t0) * np.arange(1, _CHECKPOINTS) / _CHECKPOINTS) if whole else []
@@ -262,26 +301,53 @@ def simulate_by_follower(
                     rec = tuple(np.concatenate([a, np.zeros_like(a)]) for a in rec)
         m = int(rec_n[0])
         record = (rec[0][:m].copy(), rec[1][:m].copy(), rec[2][:m].copy())
-        done = _Solve(run, own, record, checkpoints, np.ascontiguousarray(run.out[:, own]))
-        run.out = np.empty((0, 0))  # its own columns are in ``saved``
-        solves[memo] = done
-        return done
+        return _done(run, own, record, checkpoints)
 
-    rows: list[dict] = []
-    results: list[SimulationResult] | None = [] if keep_results else None
-    for r, variation in enumerate(variations):
-        parts = {i: solve(r, i, t1) for i in order}
-        stops = [(parts[i].t, order.index(i)) for i in order if parts[i].code != SUCCESS]
-        t_stop = min(stops)[0] if stops else t1
-        failing = order[min(stops)[1]] if stops else None
-        for i in order:
-            if i != failing and parts[i].t > t_stop:
-                parts[i] = solve(r, i, t_stop)
-        result = _assemble(kernels, pairs[r], problem, grid, parts, failing, solver, t0, t1)
-        rows.append(_row(r, variation, result, pairs[r][1]))
-        if results is not None:
-            results.append(result)
-    return BatchResult(rows, results, time.perf_counter() - start)
+    def _sampled(self, r: int, i: int, t_end: float, feeds: list, own: np.ndarray, whole: bool) -> _Solve:
+        """A digital controller's loop: every sample, follower i's measurement and controller, and
+        the x and v of those it hears at that sample from their solves; its states in between.
+        A solve to an earlier t_end runs again from t0 (the samples are the same)."""
+        kernels, grid, t0, n = self.kernels, self.grid, self.t0, self.problem.n
+        prob, ctrl = self.pairs[r]
+        run = start_run(prob, ctrl, kernels, grid, t0, self.t1)
+        run.counters[:] = 0.0
+        _watch_only(run, i, n)
+        sampler = attach_sampler(run, self.impls[r], prob, ctrl, grid, t0, self.t1)
+        xs = np.full((sampler.n_samples, n), np.nan)
+        vs = np.full((sampler.n_samples, n), np.nan)
+        for j, heard_solve in zip(self.heard[i], feeds, strict=True):
+            xs[:, j] = heard_solve.record[0][:, j]
+            vs[:, j] = heard_solve.record[1][:, j]
+        span = 2 * n if sampler.euler else run.y.size
+        group = _sampled.sample_group(run.p, run.counters, run.y, span, n, [i], own[own < span],
+                                      own[own >= 2 * n] - 2 * n, self.heard[i], xs, vs)  # fmt: skip
+        run.st[ST_H] = min(sampler.period, self.t1 - t0)
+        if not run.finite:
+            run.st[ST_STATUS] = NON_FINITE
+        else:
+            kernels.run_sampled(run.y, run.fy, run.st, t_end, sampler.n_samples, grid, run.out, run.p, self.opts,
+                                run.counters, run.mon, group)  # fmt: skip
+        return _done(run, own, (xs, vs), [])
+
+
+def _coupled(run: _Run, i: int, heard: np.ndarray, own: np.ndarray, n: int, feed: Feed):
+    """A maker of follower i's ``Coupled`` (fresh scratch each call)."""
+    agent = np.array([i], dtype=np.int64)
+    needed = np.concatenate([[i], heard]).astype(np.int64)
+    sources = np.arange(heard.size)  # heard[r] is source r of the feed
+
+    def follower() -> _byfollower.Coupled:
+        return _byfollower.Coupled(run.p, run.counters, agent, needed, own, heard, sources, n, feed, run.y.copy(),
+                                   np.empty_like(run.y))  # fmt: skip
+
+    return follower
+
+
+def _done(run: _Run, own: np.ndarray, record: tuple, checkpoints: list) -> _Solve:
+    """The finished solve (its own columns of the output grid kept, the rest let go)."""
+    done = _Solve(run, own, record, checkpoints, np.ascontiguousarray(run.out[:, own]))
+    run.out = np.empty((0, 0))
+    return done
 
 
 def _feed(feeds: list, dense7: bool) -> Feed:
@@ -290,7 +356,7 @@ def _feed(feeds: list, dense7: bool) -> Feed:
     for q, done in enumerate(feeds):
         ptr[q + 1] = ptr[q] + done.record[0].size
     if not feeds:
-        return Feed(ptr, np.zeros(1), np.ones(1), np.zeros((1, 2, FEED_ROWS)), ptr[:-1].copy(), dense7)
+        return no_feed(dense7)
     t, h, c = (np.concatenate([done.record[k] for done in feeds]) for k in range(3))
     return Feed(ptr, t, h, c, ptr[:-1].copy(), dense7)
 
@@ -333,9 +399,10 @@ def _resume(full: _Solve, t_end: float, grid: np.ndarray) -> tuple[_Run, np.ndar
     return _Run(full.run.p, y.copy(), fy.copy(), counters.copy(), mon, st.copy(), out, True), cursor.copy()
 
 
-def _assemble(kernels, pair, problem, grid, parts, failing, solver, t0, t1) -> SimulationResult:
-    """One run's result from its followers' solves (each over the run's horizon)."""
-    prob, ctrl = pair
+def _assemble(solves: _Solves, r: int, parts: dict, failing: int | None) -> SimulationResult:
+    """Run r's result from its followers' solves (each over the run's horizon)."""
+    (prob, ctrl), kernels, grid, problem = solves.pairs[r], solves.kernels, solves.grid, solves.problem
+    t0, t1, impl = solves.t0, solves.t1, solves.impls[r]
     run = start_run(prob, ctrl, kernels, grid, t0, t1)
     run.counters[:] = 0.0
     mon = run.mon
@@ -360,8 +427,42 @@ def _assemble(kernels, pair, problem, grid, parts, failing, solver, t0, t1) -> S
     else:
         run.st[ST_T] = t1
         run.st[ST_STATUS] = SUCCESS
-    done = finish_run(kernels, ctrl, problem, grid, run, solver)
+    if impl.sampled:
+        run.sampler = _assembled_sampler(pack_sampler(impl, prob, ctrl, grid, t0, t1), problem, parts)
+        run.p = (*run.p, run.sampler)
+    done = finish_run(kernels, ctrl, problem, grid, run, solves.solver)
     done.stats["follower_steps"] = [int(parts[i].run.st[ST_STEPS]) for i in sorted(parts)]
-    attrs = run_attrs(problem, ctrl, float(t0), float(t1), solver, metadata={"solve": "by_follower"})
+    record = None
+    if impl.sampled:
+        record = sampled_record(run.sampler, problem, done)
+        done.stats["samples"] = int(run.sampler.progress[0])
+        done.stats["transmissions"] = int(run.sampler.transmissions.sum())
+    attrs = run_attrs(problem, ctrl, float(t0), float(t1), solves.solver, impl if impl.sampled else None,
+                      metadata={"solve": "by_follower"})  # fmt: skip
     return SimulationResult(done.t, done.signals, done.states, done.status, done.message, done.stats, attrs,
-                            done.extrema)  # fmt: skip
+                            done.extrema, sampled=record)  # fmt: skip
+
+
+def _assembled_sampler(sampler, problem: Problem, parts: dict):
+    """``sampler`` (fresh) holding each follower's own records from its solve: what it measured,
+    held and sent, what it received on its links, and the samples every solve took."""
+    indptr, _, _ = problem.graph.csr
+    n_edges = int(indptr[-1])
+    taken = min(int(part.run.sampler.progress[0]) for part in parts.values())
+    rows = min(int(part.run.sampler.progress[1]) for part in parts.values())
+    first = next(iter(parts.values())).run.sampler
+    sampler.rec_tk[:rows] = first.rec_tk[:rows]
+    for i, part in parts.items():
+        own = part.run.sampler
+        links = [*range(int(indptr[i]), int(indptr[i + 1])), n_edges + i]
+        for name in ("rec_u", "rec_xm", "rec_vm"):
+            getattr(sampler, name)[:rows, i] = getattr(own, name)[:rows, i]
+        sampler.rec_lead[:rows, :, i] = own.rec_lead[:rows, :, i]
+        sampler.rec_x_nb[:rows, links[:-1]] = own.rec_x_nb[:rows, links[:-1]]
+        sampler.rec_v_nb[:rows, links[:-1]] = own.rec_v_nb[:rows, links[:-1]]
+        sampler.sent[:taken, i] = own.sent[:taken, i]
+        sampler.transmissions[i] = own.transmissions[i]
+        sampler.due[links] = own.due[links]
+        sampler.arrived[links] = own.arrived[links]
+    sampler.progress[:] = (taken, rows)
+    return sampler

@@ -14,7 +14,7 @@ from .._validation import MAX_OUTPUT_TIMES, choice, finite_scalar
 from ..control.base import Controller
 from ..params import param
 from ..problem.problem import Problem
-from . import _multirate, _solver
+from . import _multirate, _sampled, _solver
 from ._engine import initial_state, kernels_for, pack, signal_names, start_filters
 from ._monitor import (
     CP_NEW,
@@ -238,13 +238,10 @@ def simulate(
     run.st[ST_H] = kernels.initial_step(net, t0, run.y, run.fy, opts.rtol, opts.atol, opts.tab.error_order, t1 - t0)
     sampler = None
     if sampled:
-        sampler = pack_sampler(implementation, problem, controller, grid, t0, t1)
-        run.p = (*run.p, sampler)
-        run.sampler = sampler
-        # The extrema are those of the held input from the first sample on, not of u(t0) unsampled.
-        run.mon.envelope[0] = 0.0
-        run.mon.peak[:] = 0.0
-        held = (run.y, run.fy, run.st, t1, 0, grid, run.out, run.p, opts, run.counters, run.mon)
+        sampler = attach_sampler(run, implementation, problem, controller, grid, t0, t1)
+        span = 2 * problem.n if sampler.euler else run.y.size
+        group = _sampled.network_group(run.p, run.counters, run.y, span, problem.n)
+        held = (run.y, run.fy, run.st, t1, 0, grid, run.out, run.p, opts, run.counters, run.mon, group)
         # A call with no samples compiles the sample loop, so the compile time is reported apart.
         kernels.run_sampled(*held)
     else:
@@ -442,6 +439,18 @@ class _Run:
     out: np.ndarray
     finite: bool
     sampler: Any = None  # a digital run's packed sampler (also the last entry of ``p``)
+
+
+def attach_sampler(run: _Run, implementation: Implementation, problem: Problem, controller: Controller, grid, t0,
+                   t1):  # fmt: skip
+    """Make ``run`` a digital one: its packed sampler (also the last entry of ``run.p``)."""
+    sampler = pack_sampler(implementation, problem, controller, grid, t0, t1)
+    run.p = (*run.p, sampler)
+    run.sampler = sampler
+    # The extrema are those of the held input from the first sample on, not of u(t0) unsampled.
+    run.mon.envelope[0] = 0.0
+    run.mon.peak[:] = 0.0
+    return sampler
 
 
 def start_run(

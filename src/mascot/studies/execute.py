@@ -130,7 +130,8 @@ def run_chunk(task: dict) -> tuple[int, list[dict]]:
     def solve(variations, solver):
         if task.get("by_follower"):
             return simulate_by_follower(scenario.problem, scenario.controller, variations, t0=scenario.t0,
-                                        t1=task["t1"], saveat=task["saveat"], solver=solver)  # fmt: skip
+                                        t1=task["t1"], saveat=task["saveat"], solver=solver,
+                                        implementation=scenario.implementation)  # fmt: skip
         return simulate_batch(scenario.problem, scenario.controller, variations, t0=scenario.t0, t1=task["t1"],
                               saveat=task["saveat"], solver=solver, chunk_size=len(variations),
                               implementation=scenario.implementation)  # fmt: skip

@@ -479,10 +479,6 @@ def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = Fal
             if key in ("agents.a1", "agents.a2"):
                 where = "grid" if key in grid else "random.vary"
                 r.fail(f'{where}."{key}"', f"the signs of {key} are set by directions = {directions!r}")
-    if settings.get("solve") == "by_follower":
-        for key in (*grid, *dists):
-            if key.startswith("implementation."):
-                r.fail("solve", f"by_follower solves the continuous loop; {key} varies a digital controller")
     # Counted before anything is built: 2^(2n) patterns of a large network would not fit in memory.
     draws = random["draws"]
     layers = {"none": 0, "all": 2 * n, "a1": n, "a2": n}[directions]
@@ -540,16 +536,13 @@ def loads_sweep(text: str, *, source: str = "<string>", allow_python: bool = Fal
 
 
 def _check_by_follower(r: Reader, scenario: Scenario) -> None:
-    """What solving follower by follower needs: no cycle among the followers, a continuous loop."""
+    """What solving follower by follower needs: no cycle among the followers, one rate."""
     from ..simulation.byfollower import follower_order
 
     try:
         follower_order(scenario.problem)
     except ValueError as exc:
         r.fail("solve", str(exc).partition(": ")[2])
-    if scenario.implementation.sampled:
-        r.fail("solve", "by_follower solves the continuous loop; the base scenario has a digital or networked "
-               "controller ([implementation]), which couples the followers through its samples")  # fmt: skip
     if scenario.solver.multirate:
         r.fail("solve", "by_follower gives every follower its own steps; the base scenario sets solver.multirate")
 

@@ -37,6 +37,12 @@ class Feed(NamedTuple):
     dense7: bool
 
 
+def no_feed(dense7: bool) -> Feed:
+    """A ``Feed`` with no source (one unread row, so that every array has an element)."""
+    ptr = np.zeros(1, dtype=np.int64)
+    return Feed(ptr, np.zeros(1), np.ones(1), np.zeros((1, 2, FEED_ROWS)), ptr.copy(), dense7)
+
+
 @njit(cache=True)
 def hermite(s):
     """The cubic Hermite weights at s in [0, 1] of (y0, h f0, y1, h f1) over one step."""
