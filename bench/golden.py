@@ -174,6 +174,13 @@ def _runs() -> dict[str, Callable[[], dict[str, object]]]:
             mascot.simulate_batch(case1, filtered, variations, t1=0.2, keep_results=True, implementation=digital)
         )
 
+    def by_follower_sampled():
+        digital = impl(sample_period=1e-3, noise_x=1e-4, trigger="event", trigger_c0=1e-4, delay=2e-3, loss=0.1)
+        variations = [{"implementation.seed": s} for s in (1, 2)]
+        return batch_arrays(
+            mascot.simulate_by_follower(case1, filtered, variations, t1=0.2, keep_results=True, implementation=digital)
+        )
+
     def in_memory():
         # A plant function with a closure cannot live in a generated module: compiled in memory.
         scale = 1.0
@@ -205,6 +212,11 @@ def _runs() -> dict[str, Callable[[], dict[str, object]]]:
             t1=0.5,
             solver=solver(multirate=True, parallel_agents=0),
         ),  # fmt: skip
+        "multirate-digraph10-dop853-pi": simulate(
+            problem=network(10, mascot.Graph.random_digraph(10, seed=1)),
+            t1=0.5,
+            solver=solver(multirate=True, method="DOP853", step_control="PI", parallel_agents=0),
+        ),  # fmt: skip
         "by-follower-groups": by_follower,
         "batch": batch,
         "sampled-plain": simulate(controller=filtered, t1=0.2, implementation=impl(sample_period=1e-4)),
@@ -222,6 +234,7 @@ def _runs() -> dict[str, Callable[[], dict[str, object]]]:
         ),
         "sampled-links": simulate(controller=filtered, t1=0.2, implementation=impl(1e-3, links=links)),
         "batch-sampled": batch_sampled,
+        "by-follower-sampled": by_follower_sampled,
         "parallel-kernel-160": simulate(problem=network(160, mascot.Graph.random_digraph(160, seed=0)), t1=0.03),
         "in-memory": in_memory,
         "fail-diverged": simulate(solver=solver(max_abs_state=5.0)),

@@ -28,7 +28,7 @@ ROWS = _rows()
 
 def test_the_table_covers_every_entry_point_and_both_outcomes():
     assert {r[0] for r in ROWS} == {"simulate", "simulate_batch", "simulate_by_follower"}
-    assert sum(r[3] == "runs" for r in ROWS) >= 10 and sum(r[3].startswith("refused") for r in ROWS) >= 4
+    assert sum(r[3] == "runs" for r in ROWS) >= 10 and sum(r[3].startswith("refused") for r in ROWS) >= 3
 
 
 def _keywords(text: str) -> dict:

@@ -101,6 +101,23 @@ def test_multirate_takes_the_pi_step_control():
     assert multi.stats["refined_follower_steps"] > 0
 
 
+@pytest.mark.parametrize("n, seed", [(24, 2), (12, 1)])
+def test_multirate_dop853_on_graphs_with_cycles_converges_to_the_reference(n, seed):
+    """With DOP853 every follower downstream of a refined one is refined (not only those that hear
+    it): before, it refined to the deepest level at the first macro step and stopped as singular
+    (24 followers, seed 2, at t = 0.0034 s). Measured: 8.3e-3 at rtol 1e-6, 3.3e-5 at 1e-9 (24,
+    2); 1.4e-3 and 1.3e-5 (12, 1); single-rate DOP853 2.5e-2 / 1.2e-4 and 7.7e-4 / 1.9e-5."""
+    problem, controller = network(n, mascot.Graph.random_digraph(n, seed=seed)), mascot.paper_controller()
+    dop = {"method": "DOP853", "multirate": True}
+    loose = mascot.simulate(problem, controller, t1=0.5, solver=mascot.SolverOptions(**dop))
+    tight = mascot.simulate(problem, controller, t1=0.5, solver=mascot.SolverOptions(**dop, rtol=1e-9, atol=1e-12))
+    reference = mascot.simulate(problem, controller, t1=0.5, solver=mascot.SolverOptions(method="DOP853", rtol=1e-12,
+                                                                                         atol=1e-15))  # fmt: skip
+    assert loose.success and tight.success and loose.stats["deepest_level"] < 20
+    error = {name: np.abs(r.x - reference.x).max() for name, r in (("loose", loose), ("tight", tight))}
+    assert error["loose"] < 2e-2 and error["tight"] < 0.05 * error["loose"], error
+
+
 def test_multirate_on_a_graph_with_cycles_and_several_neighbours():
     problem = network(24, mascot.Graph.random_digraph(24, seed=2))
     controller = mascot.paper_controller()
@@ -154,8 +171,6 @@ def test_multirate_names_divergence_escape_and_singularity():
 
 
 def test_multirate_refuses_what_it_does_not_do():
-    with pytest.raises(ValueError, match="multirate: the multirate scheme is validated with RK45 only, not DOP853"):
-        mascot.SolverOptions(multirate=True, method="DOP853")
     with pytest.raises(TypeError, match="multirate: expected True or False"):
         mascot.SolverOptions(multirate=1)
     digital = mascot.Implementation(sample_period=1e-3)

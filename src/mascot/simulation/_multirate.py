@@ -5,8 +5,12 @@ ones, but a single-rate solver steps every follower with the shortest. ``advance
 refines recursively, in the manner of Savcenco, Hundsdorfer and Verwer (BIT 47, 2007): a macro
 step of length H is taken by every follower; a follower whose own error norm (RMS over its
 states, with SciPy's scale ``atol + rtol max(|y|, |y_new|)``) exceeds 1 is stepped again over two
-half steps, together with the followers that hear it (their stages used its rejected ones), and
-so on, halving, until each follower's own step passes. A follower outside the set being refined
+half steps, together with the followers that hear it (their stages used its rejected ones) and
+any follower downstream of it that a refined follower hears (on a graph with cycles, it would
+otherwise feed the refined follower a value computed from its own rejected step), and so on,
+halving, until each follower's own step passes. With DOP853 every follower downstream of it is
+refined too: the three stages of its dense output would read the refined followers' stages, which
+on graphs with cycles of 24 followers were not finite. A follower outside the set being refined
 enters the refined steps through the dense output of its accepted step (SciPy's 4th-order
 interpolant of RK45, DOP853's own 7th-order one): its x and v, which is all a neighbour reads of
 it. H is set so that the 70 % quantile of the followers' errors at the top level is about 1 (the
@@ -91,24 +95,52 @@ def _collect(level_agents, m, plant, layout, stamp, mark, heard, needed, states,
 
 
 @njit(cache=True)
-def _split(level_agents, m, level, layout, stamp, err, refine, mark, act, accepted):
-    """Mark for refinement every stepped follower whose error exceeds 1 and those stepped with it
-    that hear one (their stages used its); the next level's followers into ``act[level + 1]``,
-    the accepted ones into ``accepted``; (n_refined, n_accepted)."""
+def _split(level_agents, m, level, plant, layout, stamp, err, refine, mark, act, accepted, down, whole):
+    """Mark for refinement every stepped follower whose error exceeds 1, the followers stepped
+    with it that hear it (their stages used its), and every follower stepped with it downstream
+    of it that a refined follower hears (it would read, from the accepted step, a value computed
+    from the discarded stages: on a graph with cycles its own); with ``whole``, every follower
+    stepped with it downstream of it. The next level's followers into ``act[level + 1]``, the
+    accepted ones into ``accepted``; (n_refined, n_accepted). ``down``: scratch of n entries
+    (marks the followers downstream)."""
+    top = 0
     for i in range(m):
-        refine[level_agents[i]] = stamp if err[i] > 1.0 else 0
+        f = level_agents[i]
+        refine[f] = stamp if err[i] > 1.0 else 0
+        down[f] = 0
     for i in range(m):
         f = level_agents[i]
         if refine[f] == stamp:
-            for edge in range(layout.child_ptr[f], layout.child_ptr[f + 1]):
-                j = layout.child[edge]
-                if mark[j] == stamp and refine[j] != stamp:
-                    refine[j] = -stamp
+            down[f] = stamp
+            accepted[top] = f  # a worklist: ``accepted`` is free until the split below
+            top += 1
+    while top > 0:
+        top -= 1
+        f = accepted[top]
+        for edge in range(layout.child_ptr[f], layout.child_ptr[f + 1]):
+            j = layout.child[edge]
+            if mark[j] == stamp and down[j] != stamp:
+                down[j] = stamp
+                accepted[top] = j
+                top += 1
+            if mark[j] == stamp and refine[j] == 0 and (whole or refine[f] == stamp):
+                refine[j] = -stamp
+    changed = True
+    while changed:
+        changed = False
+        for i in range(m):
+            f = level_agents[i]
+            if refine[f] != 0:
+                for edge in range(plant.indptr[f], plant.indptr[f + 1]):
+                    j = plant.indices[edge]
+                    if mark[j] == stamp and down[j] == stamp and refine[j] == 0:
+                        refine[j] = -stamp
+                        changed = True
     n_ref = 0
     n_acc = 0
     for i in range(m):
         f = level_agents[i]
-        if refine[f] == stamp or refine[f] == -stamp:
+        if refine[f] != 0:
             if level < MAX_LEVEL:
                 act[level + 1, n_ref] = f
             n_ref += 1
@@ -260,7 +292,8 @@ def advance_multirate(net, y, fy, st, t_end, t_pause, grid, out, opts, mon, layo
                 q_err = err[np.argsort(err[:m])[min(n - 1, int(QUANTILE * n))]]
                 h_next = hh * accepted_factor(q_err, err_previous, expo, tab.beta, False)
                 err_previous = max(q_err, 1e-4)
-            n_ref, n_acc = _split(act[level], m, level, layout, stamp, err, refine, mark, act, accepted)
+            n_ref, n_acc = _split(act[level], m, level, plant, layout, stamp, err, refine, mark, act, accepted,
+                                  position, dense7)  # fmt: skip
             refined += n_ref
             if n_acc > 0:
                 for r in range(ns):

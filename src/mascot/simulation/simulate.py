@@ -109,12 +109,6 @@ class SolverOptions:
             raise ValueError(f"parallel_agents: expected an integer >= 0, got {self.parallel_agents!r}")
         if not isinstance(self.multirate, bool | np.bool_):
             raise TypeError(f"multirate: expected True or False, got {self.multirate!r}")
-        if self.multirate and self.method != "RK45":
-            # The loop runs DOP853 (Case 1 agrees with single-rate to 6e-8), but on cyclic graphs of
-            # 12-24 followers it stops at the deepest refinement where single-rate DOP853 passes.
-            raise ValueError(
-                f"multirate: the multirate scheme is validated with RK45 only, not {self.method}; set method='RK45'"
-            )
 
     def step_options(self) -> StepOptions:
         """What the compiled loops read of these settings."""
