@@ -64,7 +64,7 @@ def test_batch_rejects_bad_variations():
 
 
 def test_every_entry_point_records_the_same_attributes():
-    from mascot.simulation.byfollower import simulate_by_follower
+    from mascot.simulation.batch import simulate_by_follower
 
     problem, controller = mascot.case1(), mascot.paper_controller()
     solver = mascot.SolverOptions(method="DOP853", rtol=1e-7)

@@ -1,7 +1,6 @@
 """The simulator: one entry point, ``simulate``, its batched form, and the result they return."""
 
-from .batch import BatchResult, simulate_batch
-from .byfollower import simulate_by_follower
+from .batch import BatchResult, simulate_batch, simulate_by_follower
 from .implementation import Implementation, Link, SampledData
 from .result import SIGNAL_UNITS, Extrema, SimulationError, SimulationResult, Verification
 from .simulate import SolverOptions, simulate

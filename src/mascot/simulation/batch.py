@@ -1,4 +1,5 @@
-"""``simulate_batch``: many variants of one problem as parallel compiled loops over runs.
+"""``simulate_batch``: many variants of one problem, as parallel compiled loops over runs or
+follower by follower (``solve="by_follower"``, ``simulate_by_follower``).
 
 Each run integrates with its own adaptive step size (not in lockstep), on all cores through
 numba's ``prange``, in chunks that bound the memory held at once.
@@ -8,17 +9,17 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
 
 import numba
 import numpy as np
 
-from ..analysis.metrics import tracking_metrics
+from .._validation import choice
 from ..control.base import Controller
 from ..interface import Plant
 from ..problem.problem import Problem
-from ._engine import kernels_for, schedule
+from ._engine import kernels_for
 from ._monitor import NON_FINITE, run_of, stacked
+from .byfollower import run_by_follower
 from .implementation import Implementation
 from .numerics.step import ST_STATUS, ST_T
 from .result import SimulationResult
@@ -32,90 +33,11 @@ from .simulate import (
     simulate,
     start_run,
 )
+from .variations import BatchResult, apply_implementation, apply_variation, batch_row, check_same_structure
 
-__all__ = ["simulate_batch", "BatchResult", "apply_variation"]
+__all__ = ["simulate_batch", "simulate_by_follower", "BatchResult", "apply_variation"]
 
-_SECTIONS = ("agents", "fault", "controller", "implementation")
-
-
-@dataclass(frozen=True, eq=False)
-class BatchResult:
-    """Outcome of every run of a batch.
-
-    Attributes
-    ----------
-    rows : list of dict
-        Per run: its index, the variation, status, t_final, steps, right-hand-side evaluations
-        (``nfev``) and the controller's counters, the failing follower (0 when none), the
-        smallest exact alpha-dot denominator, a ``near_singular`` warning and the overall
-        (worst-agent) tracking metrics.
-    results : list of SimulationResult or None
-        The trajectories, when ``keep_results=True``.
-    wall_time_s : float
-        Time of the whole batch (s), compile included.
-    """
-
-    rows: list
-    results: list | None
-    wall_time_s: float
-
-
-def apply_variation(problem: Problem, controller: Controller, variation: dict) -> tuple[Problem, Controller]:
-    """Problem and controller with ``{"agents.a1": ..., "fault.omega": ..., "controller.rho1": ...}`` set."""
-    agents_kw: dict[str, object] = {}
-    fault_kw: dict[str, object] = {}
-    ctrl_kw: dict[str, object] = {}
-    for key, value in variation.items():
-        section, _, name = key.partition(".")
-        if section not in _SECTIONS or not name:
-            raise ValueError(
-                f"variations: unknown key {key!r}; use agents.<field>, fault.<field>, controller.<field> or "
-                "implementation.<field>"
-            )
-        if section == "implementation":
-            continue  # read by ``apply_implementation``
-        {"agents": agents_kw, "fault": fault_kw, "controller": ctrl_kw}[section][name] = value
-    try:
-        agents = replace(problem.agents, **agents_kw) if agents_kw else problem.agents  # type: ignore[arg-type]
-        if fault_kw and problem.shared_actuator is None:
-            raise ValueError(
-                f"variations: {sorted(fault_kw)} need one fault for every follower; this problem gives each its own"
-            )
-        actuator = replace(problem.actuator, **fault_kw) if fault_kw else problem.actuator  # type: ignore[type-var]
-        controller = replace(controller, **ctrl_kw) if ctrl_kw else controller  # type: ignore[type-var]
-    except TypeError as exc:
-        raise ValueError(f"variations: {exc}") from None
-    return replace(problem, agents=agents, actuator=actuator), controller
-
-
-def apply_implementation(implementation: Implementation, variation: dict) -> Implementation:
-    """``implementation`` with the ``implementation.<field>`` entries of ``variation`` set."""
-    changes = {k.partition(".")[2]: v for k, v in variation.items() if k.startswith("implementation.")}
-    if not changes:
-        return implementation
-    try:
-        return replace(implementation, **changes)
-    except TypeError as exc:
-        raise ValueError(f"variations: {exc}") from None
-
-
-def _schedule_key(problem: Problem):
-    func = schedule(problem)
-    return None if func is None else func.__mascot_source__
-
-
-def check_same_structure(base: Problem, varied: Problem, variation: dict) -> None:
-    """Every run shares the compiled code: same plant functions, graph and fault schedule."""
-    for name in ("f", "g", "delta1", "delta2"):
-        if getattr(varied.agents, name) is not getattr(base.agents, name):
-            raise ValueError(f"variations: agents.{name} must be the same in every run (it is compiled once)")
-    if varied.graph is not base.graph:
-        raise ValueError("variations: the graph must be the same in every run")
-    if _schedule_key(varied) != _schedule_key(base):
-        raise ValueError(
-            f"variations: {sorted(k for k in variation if k.startswith('fault.'))} change the compiled schedule of "
-            "a time-varying fault; run such variants in separate batches"
-        )
+SOLVES = ("network", "by_follower")
 
 
 def _stack(packed: list, path: str) -> tuple:
@@ -139,9 +61,10 @@ def simulate_batch(
     t0: float = 0.0,
     saveat=None,
     solver: SolverOptions | None = None,
-    chunk_size: int = 256,
+    chunk_size: int | None = None,
     keep_results: bool = False,
     implementation: Implementation | None = None,
+    solve: str = "network",
 ) -> BatchResult:
     """Run every variation of one problem structure in parallel compiled loops.
 
@@ -151,24 +74,34 @@ def simulate_batch(
         The base run.
     variations : sequence of dict
         Per run, the settings that differ, e.g. ``{"agents.a2": [2, -2, 2, 2]}``; keys are
-        ``agents.<field>``, ``fault.<field>`` or ``controller.<field>``. The plant functions, the
-        graph and the shapes must stay the same.
+        ``agents.<field>``, ``fault.<field>``, ``controller.<field>`` or
+        ``implementation.<field>``. The plant functions, the graph and the shapes must stay the same.
     t1, t0, saveat, solver
         As in ``simulate``.
-    chunk_size : int
-        Runs held in memory at once.
+    chunk_size : int, optional
+        Runs held in memory at once (default 256; ``solve="network"`` only).
     keep_results : bool
         Also return each run's ``SimulationResult``.
     implementation : Implementation, optional
         A digital, networked controller for every run (variations may set
-        ``implementation.<field>``); such runs are solved one after the other by ``simulate``
-        (the sample loop has no parallel batch form).
+        ``implementation.<field>``); solving the whole network, such runs are solved one after
+        the other by ``simulate`` (the sample loop has no parallel batch form).
+    solve : {"network", "by_follower"}
+        Every run as one solve of the whole network, or follower by follower on a graph without
+        cycles, a follower's solve shared by the runs that agree on it and everything upstream
+        (``simulate_by_follower``).
 
     Returns
     -------
     BatchResult
         One row per run (status and worst-agent metrics), in the order of ``variations``.
     """
+    choice("solve", solve, SOLVES)
+    if solve == "by_follower":
+        if chunk_size is not None:
+            raise ValueError("chunk_size: follower-by-follower solves hold one follower's solves at a time, not chunks")
+        return run_by_follower(problem, controller, variations, t0, t1, saveat, solver, keep_results, implementation)
+    chunk_size = 256 if chunk_size is None else chunk_size
     start = time.perf_counter()
     solver, t0, t1 = check_call(problem, controller, solver, t0, t1)
     if solver.multirate:
@@ -190,7 +123,7 @@ def simulate_batch(
             check_same_structure(problem, prob, variation)
             impl = apply_implementation(implementation, variation)
             result = simulate(prob, ctrl, t0=t0, t1=t1, saveat=saveat, solver=solver, implementation=impl)
-            rows.append(_row(index, variation, result, ctrl))
+            rows.append(batch_row(index, variation, result, ctrl))
             if results is not None:
                 results.append(result)
         return BatchResult(rows, results, time.perf_counter() - start)
@@ -239,42 +172,38 @@ def simulate_batch(
             attrs = run_attrs(problem, pairs[r][1], float(t0), float(t1), solver)
             result = SimulationResult(done.t, done.signals, done.states, done.status, done.message, done.stats, attrs,
                                       done.extrema)  # fmt: skip
-            rows.append(_row(first + r, chunk[r], result, pairs[r][1]))
+            rows.append(batch_row(first + r, chunk[r], result, pairs[r][1]))
             if results is not None:
                 results.append(result)
     return BatchResult(rows, results, time.perf_counter() - start)
 
 
-def _row(index: int, variation: dict, result: SimulationResult, controller: Controller) -> dict:
-    """One row of a batch's table: the variation, the status, the statistics and the metrics."""
-    stats = result.stats
-    row = {
-        "run": index,
-        **{k: _plain(v) for k, v in variation.items()},
-        "status": result.status,
-        "t_final": stats["t_final"],
-        "steps": stats["steps"],
-        "nfev": stats["nfev"],
-        **{name: stats[name] for name in controller.counter_names},
-        **_diagnostics(stats),
-        **tracking_metrics(result)["overall"],
-    }
-    if "transmissions" in stats:
-        row["samples"] = stats["samples"]
-        row["transmissions"] = stats["transmissions"]
-    return row
+def simulate_by_follower(
+    problem: Problem, controller: Controller, variations: Sequence[dict], **options
+) -> BatchResult:
+    """``simulate_batch(..., solve="by_follower")``: every run solved follower by follower.
 
+    On a graph without cycles through the followers, each follower is solved on its own with its
+    own adaptive steps, everyone it hears first, reading their x and v from the dense output of
+    their solves (with a digital controller: their states at the sample instants). Solves are
+    shared between runs whose settings agree on a follower and everything upstream of it
+    (per-follower settings ``agents.<field>``; any other setting changes every follower). For
+    sweeps of small networks: every follower's solve holds the whole state's output grid while
+    it runs, so a single run of a large network belongs to ``SolverOptions(multirate=True)``.
 
-def _diagnostics(stats: dict) -> dict:
-    """The failing follower (0 when none) and the alpha-dot denominator watch of one run."""
-    agent = stats.get("failing_agent")
-    return {
-        "failing_agent": 0 if agent is None else int(agent),
-        "min_alpha_dot_denominator": float(stats.get("min_alpha_dot_denominator", float("nan"))),
-        "near_singular": bool(stats.get("near_singular", False)),
-    }
+    Parameters
+    ----------
+    problem, controller, variations
+        As in ``simulate_batch``; the graph must have no cycle through the followers.
+    **options
+        ``t1``, ``t0``, ``saveat``, ``solver`` (RK45 or DOP853, not ``multirate``),
+        ``keep_results`` and ``implementation``, as in ``simulate_batch``.
 
-
-def _plain(value):
-    arr = np.asarray(value)
-    return arr.item() if arr.ndim == 0 else str(arr.tolist())
+    Returns
+    -------
+    BatchResult
+        Rows as ``simulate_batch``'s; ``steps`` is the most accepted steps of one follower's
+        solve in the run, ``nfev`` the follower evaluations of the solves the run is made of (a
+        shared solve counted in every run that uses it).
+    """
+    return simulate_batch(problem, controller, variations, solve="by_follower", **options)

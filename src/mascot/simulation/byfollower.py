@@ -1,4 +1,4 @@
-"""``simulate_by_follower``: runs of a network without cycles, solved follower by follower.
+"""Runs of a network without cycles, solved follower by follower (``simulate_by_follower``).
 
 When no cycle runs through the followers' graph (a tree such as the paper's Figure 2, or any
 directed acyclic graph below the leader), the closed loop of eqs. (1)-(3) under a distributed
@@ -34,7 +34,6 @@ from . import _byfollower, _sampled
 from ._engine import initial_state, kernels_for
 from ._monitor import D_LAST, NON_FINITE, PER_RUN, RUNNING, SUCCESS
 from ._solver import Block
-from .batch import BatchResult, _row, apply_implementation, apply_variation, check_same_structure
 from .implementation import Implementation, pack_sampler
 from .numerics.dense import FEED_ROWS, Feed, no_feed
 from .numerics.step import ST_GRID, ST_H, ST_REJECTED, ST_STATUS, ST_STEPS, ST_T
@@ -52,8 +51,9 @@ from .simulate import (
     sampled_record,
     start_run,
 )
+from .variations import BatchResult, apply_implementation, apply_variation, batch_row, check_same_structure
 
-__all__ = ["simulate_by_follower", "follower_order", "sharing_groups"]
+__all__ = ["run_by_follower", "follower_order", "sharing_groups"]
 
 _PER_AGENT = "agents."
 _FIRST_RECORD = 4096
@@ -146,51 +146,10 @@ class _Solve:
         return int(self.run.st[ST_STATUS])
 
 
-def simulate_by_follower(
-    problem: Problem,
-    controller: Controller,
-    variations: Sequence[dict],
-    *,
-    t1: float,
-    t0: float = 0.0,
-    saveat=None,
-    solver: SolverOptions | None = None,
-    keep_results: bool = False,
-    implementation: Implementation | None = None,
-) -> BatchResult:
-    """Run every variation as ``simulate_batch`` does, solving the followers one at a time.
-
-    Solves are shared between runs whose settings agree on a follower and everything upstream of
-    it (per-follower settings ``agents.<field>``; any other setting changes every follower). For
-    sweeps of small networks: every follower's solve holds the whole state's output grid while it
-    runs, so a single run of a large network belongs to ``SolverOptions(multirate=True)``.
-
-    Parameters
-    ----------
-    problem, controller : Problem, Controller
-        The base run; the graph must have no cycle through the followers.
-    variations : sequence of dict
-        Per run, the settings that differ (keys as in ``simulate_batch``, ``implementation.<field>``
-        included).
-    t1, t0, saveat, solver
-        As in ``simulate`` (RK45 or DOP853; not ``multirate``).
-    keep_results : bool
-        Also return each run's ``SimulationResult``.
-    implementation : Implementation, optional
-        A digital, networked controller for every run, as in ``simulate``. Between two samples the
-        held input decouples the followers, and at a sample a follower's controller reads what its
-        neighbours measured and sent then: each follower is solved on its own through every sample,
-        reading the states at the sample instants of the followers it hears from their solves. Its
-        first step is the length of one sample period (the whole network's starting-step rule
-        would read every follower).
-
-    Returns
-    -------
-    BatchResult
-        Rows as ``simulate_batch``'s; ``steps`` is the most accepted steps of one follower's solve
-        in the run, ``nfev`` the follower evaluations of the solves the run is made of (a shared
-        solve is counted in every run that uses it).
-    """
+def run_by_follower(problem: Problem, controller: Controller, variations: Sequence[dict], t0, t1, saveat,
+                    solver: SolverOptions | None, keep_results: bool,
+                    implementation: Implementation | None) -> BatchResult:  # fmt: skip
+    """``simulate_batch(..., solve="by_follower")`` (see ``simulate_by_follower``)."""
     start = time.perf_counter()
     solver, t0, t1 = check_call(problem, controller, solver, t0, t1)
     if solver.multirate:
@@ -212,7 +171,7 @@ def simulate_by_follower(
             if i != failing and parts[i].t > t_stop:
                 parts[i] = solves.solve(r, i, t_stop)
         result = _assemble(solves, r, parts, failing)
-        rows.append(_row(r, variation, result, solves.pairs[r][1]))
+        rows.append(batch_row(r, variation, result, solves.pairs[r][1]))
         if results is not None:
             results.append(result)
     return BatchResult(rows, results, time.perf_counter() - start)

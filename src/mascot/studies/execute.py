@@ -116,8 +116,7 @@ def run_chunk(task: dict) -> tuple[int, list[dict]]:
 
     from ..analysis.studies import verification_columns
     from ..scenario import loads_scenario
-    from ..simulation.batch import simulate_batch
-    from ..simulation.byfollower import simulate_by_follower
+    from ..simulation.batch import simulate_batch, simulate_by_follower
 
     numba.set_num_threads(1)
     for module in task.get("plugins", ()):

@@ -55,8 +55,8 @@ from .._version import __version__
 from ..reader import Reader, kind_of, parse_toml, read_text, shipped_text
 from ..scenario import BUILTIN, Scenario, ScenarioError, builtin_scenario, check_output_times, load_scenario
 from ..simulation._engine import initial_state
-from ..simulation.batch import apply_implementation, apply_variation, check_same_structure
 from ..simulation.numerics.tableaux import METHODS, STEP_CONTROLS
+from ..simulation.variations import apply_implementation, apply_variation, check_same_structure
 
 __all__ = ["Sweep", "SweepError", "load_sweep", "loads_sweep", "builtin_sweep", "BUILTIN_SWEEPS"]
 
