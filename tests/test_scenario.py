@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pytest
 import tomli_w
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import mascot
@@ -211,6 +211,7 @@ def _paths(data, prefix=""):
 
 @settings(max_examples=150, deadline=None)
 @given(st.sampled_from(sorted(_paths(BASE))), VALUES)
+@example(path="agents", value={"\n": 0})  # a key with a newline: named quoted, on one line
 def test_any_single_bad_value_gives_a_scenario_error_or_a_valid_scenario(path, value):
     data = variant(path, DELETE if value is None else value)
     try:

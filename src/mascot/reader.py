@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import difflib
 import inspect
+import json
 import tomllib
 from dataclasses import MISSING
 from importlib import resources
@@ -34,6 +35,10 @@ def kind_of(value) -> str:
 
 
 def join(path: str, key: str) -> str:
+    """``path.key``; a key with a space or an unprintable character written quoted (as TOML
+    would), so that an error message stays on one line."""
+    if not key.isprintable() or any(c.isspace() for c in key):
+        key = json.dumps(key)
     return f"{path}.{key}" if path else key
 
 

@@ -229,7 +229,8 @@ class _Solves:
             run, cursor = _resume(full, t_end, grid)
             feed = feed._replace(cursor=cursor)
         else:
-            run = start_run(*self.pairs[r], kernels, grid, t0, t1)
+            prob, ctrl = self.pairs[r]
+            run = start_run(prob, ctrl, kernels, grid, t0, t1)
             run.counters[:] = 0.0
             _watch_only(run, i, n)
         follower = _coupled(run, i, self.heard[i], own, n, feed)
