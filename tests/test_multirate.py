@@ -101,7 +101,7 @@ def test_multirate_takes_the_pi_step_control():
     assert multi.stats["refined_follower_steps"] > 0
 
 
-@pytest.mark.parametrize("n, seed", [(24, 2), (12, 1)])
+@pytest.mark.parametrize("n, seed", [pytest.param(24, 2, marks=pytest.mark.slow), (12, 1)])  # 24 followers: 25 s
 def test_multirate_dop853_on_graphs_with_cycles_converges_to_the_reference(n, seed):
     """With DOP853 every follower downstream of a refined one is refined (not only those that hear
     it): before, it refined to the deepest level at the first macro step and stopped as singular
