@@ -175,6 +175,36 @@ def _take_accepted(stepped, accepted, offset, states, position, out, grid, gi, t
 
 
 @njit(cache=True)
+def _kth_smallest(values, work, m, k):
+    """The k-th smallest of values[:m] (from 0), selected in ``work`` (Hoare's quickselect; no
+    array made, so that the macro-step loop needs no reference counting)."""
+    for i in range(m):
+        work[i] = values[i]
+    lo = 0
+    hi = m - 1
+    while lo < hi:
+        pivot = work[(lo + hi) // 2]
+        i = lo
+        j = hi
+        while i <= j:
+            while work[i] < pivot:
+                i += 1
+            while work[j] > pivot:
+                j -= 1
+            if i <= j:
+                work[i], work[j] = work[j], work[i]
+                i += 1
+                j -= 1
+        if k <= j:
+            hi = j
+        elif k >= i:
+            lo = i
+        else:
+            return work[k]
+    return work[k]
+
+
+@njit(cache=True)
 def _next_interval(level, second, t_start, t_stop):
     """After an interval is done: the second half of the deepest unfinished level (0: the macro
     step is done)."""
@@ -187,33 +217,54 @@ def _next_interval(level, second, t_start, t_stop):
     return level
 
 
+class Scratch(NamedTuple):
+    """The work arrays of ``multirate_steps`` (see ``_scratch``)."""
+
+    act: np.ndarray
+    count: np.ndarray
+    t_start: np.ndarray
+    t_stop: np.ndarray
+    second: np.ndarray
+    k_buffer: np.ndarray
+    dense_buffer: np.ndarray
+    yl: np.ndarray
+    fl: np.ndarray
+    y_new: np.ndarray
+    stage: np.ndarray
+    sums: np.ndarray
+    y_full: np.ndarray
+    err: np.ndarray
+    sorted_err: np.ndarray
+    refine: np.ndarray
+    mark: np.ndarray
+    heard: np.ndarray
+    needed: np.ndarray
+    accepted: np.ndarray
+    states: np.ndarray
+    offset: np.ndarray
+    position: np.ndarray
+    gi: np.ndarray
+    feed: Feed
+    scratch_stage: np.ndarray
+    scratch_deriv: np.ndarray
+    no_sig: np.ndarray
+
+
 @njit(cache=True)
-def _scratch(n, size, n_rows, dense_rows):
+def _scratch(n, size, n_rows, dense_rows, grid_row, dense7):
     """The work arrays of ``advance_multirate`` for n followers and ``size`` states."""
-    act = np.empty((MAX_LEVEL + 1, n), dtype=np.int64)
-    count = np.zeros(MAX_LEVEL + 1, dtype=np.int64)
-    t_start = np.empty(MAX_LEVEL + 1)
-    t_stop = np.empty(MAX_LEVEL + 1)
-    second = np.zeros(MAX_LEVEL + 1, dtype=np.bool_)
-    k_buffer = np.empty(n_rows * size)
-    dense_buffer = np.empty(dense_rows * size)
-    yl = np.empty(size)
-    fl = np.empty(size)
-    y_new = np.empty(size)
-    stage = np.empty(size)
-    sums = np.empty(size)
-    y_full = np.empty(size)
-    err = np.empty(n)
-    refine = np.zeros(n, dtype=np.int64)
-    mark = np.full(n, -1, dtype=np.int64)
-    heard = np.full(n, -1, dtype=np.int64)
-    needed = np.empty(n, dtype=np.int64)
-    accepted = np.empty(n, dtype=np.int64)
-    states = np.empty(size, dtype=np.int64)
-    offset = np.empty(n + 1, dtype=np.int64)
-    position = np.empty(n, dtype=np.int64)
-    return (act, count, t_start, t_stop, second, k_buffer, dense_buffer, yl, fl, y_new, stage,
-            sums, y_full, err, refine, mark, heard, needed, accepted, states, offset, position)  # fmt: skip
+    # Each follower's last accepted step, for the followers that hear it (one step each).
+    feed = Feed(np.arange(n + 1), np.zeros(n), np.ones(n), np.zeros((n, 2, FEED_ROWS)), np.arange(n), dense7)
+    return Scratch(
+        np.empty((MAX_LEVEL + 1, n), dtype=np.int64), np.zeros(MAX_LEVEL + 1, dtype=np.int64),
+        np.empty(MAX_LEVEL + 1), np.empty(MAX_LEVEL + 1), np.zeros(MAX_LEVEL + 1, dtype=np.bool_),
+        np.empty(n_rows * size), np.empty(dense_rows * size), np.empty(size), np.empty(size), np.empty(size),
+        np.empty(size), np.empty(size), np.empty(size), np.empty(n), np.empty(n), np.zeros(n, dtype=np.int64),
+        np.full(n, -1, dtype=np.int64), np.full(n, -1, dtype=np.int64), np.empty(n, dtype=np.int64),
+        np.empty(n, dtype=np.int64), np.empty(size, dtype=np.int64), np.empty(n + 1, dtype=np.int64),
+        np.empty(n, dtype=np.int64), np.full(n, grid_row, dtype=np.int64), feed, np.empty(size), np.empty(size),
+        np.empty((0, 0)),
+    )  # fmt: skip
 
 
 def advance_multirate(net, y, fy, st, t_end, t_pause, grid, out, opts, mon, layout):
@@ -223,22 +274,24 @@ def advance_multirate(net, y, fy, st, t_end, t_pause, grid, out, opts, mon, layo
     ``layout`` the ``Layout`` of the followers' states. ``st[ST_STEPS]`` counts macro steps,
     ``st[ST_REJECTED]`` follower steps that were refined.
     """
+    tab = opts.tab
+    n_rows = tab.b.size + 1 + tab.c_extra.size
+    work = _scratch(net.p[0].n, y.size, n_rows, tab.d.shape[0] + 3, int(st[ST_GRID]), tab.dense_kind == DENSE_DOP853)
+    multirate_steps(net, y, fy, st, t_end, t_pause, grid, out, opts, mon, layout, work)
+
+
+def multirate_steps(net, y, fy, st, t_end, t_pause, grid, out, opts, mon, layout, work):
+    """The macro steps of ``advance_multirate``, with its ``Scratch``. Compiled without reference
+    counting, as ``_solver.steps_until``: it allocates nothing."""
     plant = net.p[0]
     n = plant.n
-    size = y.size
     tab = opts.tab
     n_stages = tab.b.size
     dense7 = tab.dense_kind == DENSE_DOP853
     n_rows = n_stages + 1 + tab.c_extra.size
-    (act, count, t_start, t_stop, second, k_buffer, dense_buffer, yl, fl, y_new, stage,
-     sums, y_full, err, refine, mark, heard, needed, accepted, states,
-     offset, position) = _scratch(n, size, n_rows, tab.d.shape[0] + 3)  # fmt: skip
-    gi = np.full(n, int(st[ST_GRID]), dtype=np.int64)
-    # Each follower's last accepted step, for the followers that hear it (one step each).
-    feed = Feed(np.arange(n + 1), np.zeros(n), np.ones(n), np.zeros((n, 2, FEED_ROWS)), np.arange(n), dense7)
-    scratch_stage = np.empty(size)
-    scratch_deriv = np.empty(size)
-    no_sig = np.empty((0, 0))
+    (act, count, t_start, t_stop, second, k_buffer, dense_buffer, yl, fl, y_new, stage, sums, y_full, err,
+     sorted_err, refine, mark, heard, needed, accepted, states, offset, position, gi, feed, scratch_stage,
+     scratch_deriv, no_sig) = work  # the fields of Scratch, in order  # fmt: skip
     expo = exponent(tab)
     stamp = 0
     t, h, steps, refined, err_previous = resume(st)
@@ -289,7 +342,7 @@ def advance_multirate(net, y, fy, st, t_end, t_pause, grid, out, opts, mon, layo
                 err[i] = value if value == value else math.inf
             if level == 0:
                 # The next macro step brings the QUANTILE of the top level's errors to about 1.
-                q_err = err[np.argsort(err[:m])[min(n - 1, int(QUANTILE * n))]]
+                q_err = _kth_smallest(err, sorted_err, m, min(n - 1, int(QUANTILE * n)))
                 h_next = hh * accepted_factor(q_err, err_previous, expo, tab.beta, False)
                 err_previous = max(q_err, 1e-4)
             n_ref, n_acc = _split(act[level], m, level, plant, layout, stamp, err, refine, mark, act, accepted,
@@ -334,5 +387,8 @@ def advance_multirate(net, y, fy, st, t_end, t_pause, grid, out, opts, mon, layo
         h = h_next
     if status != RUNNING and status != SUCCESS:
         # Stopped partway through a macro step: the rows of the grid every follower has passed.
-        st[ST_GRID] = gi.min()
+        lowest = gi[0]
+        for i in range(n):
+            lowest = min(lowest, gi[i])
+        st[ST_GRID] = lowest
     save(st, t, h, status, steps, refined, err_previous)

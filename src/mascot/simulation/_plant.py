@@ -64,6 +64,7 @@ _HOOKS = (
     _byfollower.evaluate_coupled, _byfollower.record_coupled, _byfollower.finish_coupled,
 )  # fmt: skip
 _LOOPS = (
+    (_multirate.multirate_steps, "_coupled"),
     (_multirate.advance_multirate, "_coupled"),
     (_sampled.measure_and_communicate, ""),
     (_sampled.run_sampled, ""),
@@ -434,7 +435,10 @@ def _loop_source() -> str:
                   for func in generic]  # fmt: skip
     parts += [_copied(func, func.__name__, {}, ', inline="always"') for func in _HOOKS]
     for loop, suffix in _LOOPS:
-        parts.append(_copied(loop, loop.__name__, {func.__name__: func.__name__ + suffix for func in _GENERIC}))
+        renames = {func.__name__: func.__name__ + suffix for func in _GENERIC}
+        # The multirate macro steps allocate nothing: without reference counting (see _loop_source).
+        lean = ", _nrt=False" if loop is _multirate.multirate_steps else ""
+        parts.append(_copied(loop, loop.__name__, renames, lean))
     return "\n\n\n".join(parts) + "\n"
 
 
