@@ -221,7 +221,7 @@ class Scratch(NamedTuple):
     """The work arrays of ``multirate_steps`` (see ``_scratch``)."""
 
     act: np.ndarray
-    count: np.ndarray
+    level_count: np.ndarray
     t_start: np.ndarray
     t_stop: np.ndarray
     second: np.ndarray
