@@ -249,3 +249,21 @@ def test_multirate_converges_on_random_graphs(n, seed, extra):
         error = {name: np.abs(r.x - runs["reference"].x).max() for name, r in runs.items()}
         assert error["multirate tight"] <= 0.2 * error["multirate"] + 1e-7, error  # n 5, seed 1: 7.6e-4 -> 8.5e-5
         assert error["multirate"] <= 10.0 * error["single-rate"] + 1e-7, error
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(st.one_of(st.floats(0.0, 1e6), st.just(np.inf), st.sampled_from([0.5, 1.0, 2.0])), min_size=1,
+             max_size=60),
+    st.integers(0, 59),
+)  # fmt: skip
+def test_the_error_quantile_is_the_sorted_errors_entry(values, k):
+    """The macro step's quantile of the followers' errors (in-place selection) is the k-th entry of
+    the sorted errors, ties and infinite errors (a non-finite stage) included."""
+    from mascot.simulation._multirate import _kth_smallest
+
+    errors = np.array(values)
+    k = min(k, errors.size - 1)
+    work = np.empty(errors.size)
+    assert _kth_smallest(errors, work, errors.size, k) == np.sort(errors)[k]
+    assert np.array_equal(errors, np.array(values))  # the errors themselves are left alone
