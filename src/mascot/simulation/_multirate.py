@@ -125,7 +125,7 @@ def _split(level_agents, m, level, plant, layout, stamp, err, refine, mark, act,
                 top += 1
             if mark[j] == stamp and refine[j] == 0 and (whole or refine[f] == stamp):
                 refine[j] = -stamp
-    changed = True
+    changed = not whole  # with ``whole`` every follower downstream is refined already
     while changed:
         changed = False
         for i in range(m):
@@ -234,7 +234,7 @@ class Scratch(NamedTuple):
     sums: np.ndarray
     y_full: np.ndarray
     err: np.ndarray
-    sorted_err: np.ndarray
+    err_scratch: np.ndarray
     refine: np.ndarray
     mark: np.ndarray
     heard: np.ndarray
@@ -290,7 +290,7 @@ def multirate_steps(net, y, fy, st, t_end, t_pause, grid, out, opts, mon, layout
     dense7 = tab.dense_kind == DENSE_DOP853
     n_rows = n_stages + 1 + tab.c_extra.size
     (act, count, t_start, t_stop, second, k_buffer, dense_buffer, yl, fl, y_new, stage, sums, y_full, err,
-     sorted_err, refine, mark, heard, needed, accepted, states, offset, position, gi, feed, scratch_stage,
+     err_scratch, refine, mark, heard, needed, accepted, states, offset, position, gi, feed, scratch_stage,
      scratch_deriv, no_sig) = work  # the fields of Scratch, in order  # fmt: skip
     expo = exponent(tab)
     stamp = 0
@@ -342,7 +342,7 @@ def multirate_steps(net, y, fy, st, t_end, t_pause, grid, out, opts, mon, layout
                 err[i] = value if value == value else math.inf
             if level == 0:
                 # The next macro step brings the QUANTILE of the top level's errors to about 1.
-                q_err = _kth_smallest(err, sorted_err, m, min(n - 1, int(QUANTILE * n)))
+                q_err = _kth_smallest(err, err_scratch, m, min(n - 1, int(QUANTILE * n)))
                 h_next = hh * accepted_factor(q_err, err_previous, expo, tab.beta, False)
                 err_previous = max(q_err, 1e-4)
             n_ref, n_acc = _split(act[level], m, level, plant, layout, stamp, err, refine, mark, act, accepted,

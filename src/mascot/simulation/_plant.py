@@ -63,14 +63,16 @@ _HOOKS = (
     _solver.evaluate_network, _sampled.evaluate_held, _solver.record_network, _solver.finish_network,
     _byfollower.evaluate_coupled, _byfollower.record_coupled, _byfollower.finish_coupled,
 )  # fmt: skip
+# (loop, the suffix of the kind it calls, its compile flags): the multirate macro steps allocate
+# nothing and are compiled without reference counting (see ``_loop_source``).
 _LOOPS = (
-    (_multirate.multirate_steps, "_coupled"),
-    (_multirate.advance_multirate, "_coupled"),
-    (_sampled.measure_and_communicate, ""),
-    (_sampled.run_sampled, ""),
-    (_sampled.derive_held, ""),
+    (_multirate.multirate_steps, "_coupled", ", _nrt=False"),
+    (_multirate.advance_multirate, "_coupled", ""),
+    (_sampled.measure_and_communicate, "", ""),
+    (_sampled.run_sampled, "", ""),
+    (_sampled.derive_held, "", ""),
 )
-_TRANSPLANTED = (*_GENERIC, *_HOOKS, *(loop for loop, _ in _LOOPS))
+_TRANSPLANTED = (*_GENERIC, *_HOOKS, *(loop for loop, _, _ in _LOOPS))
 
 
 def _free_names(func: Callable) -> set[str]:
@@ -434,11 +436,8 @@ def _loop_source() -> str:
         parts += [_copied(func, func.__name__ + suffix, renames, "" if func in _CALLED else ", _nrt=False")
                   for func in generic]  # fmt: skip
     parts += [_copied(func, func.__name__, {}, ', inline="always"') for func in _HOOKS]
-    for loop, suffix in _LOOPS:
-        renames = {func.__name__: func.__name__ + suffix for func in _GENERIC}
-        # The multirate macro steps allocate nothing: without reference counting (see _loop_source).
-        lean = ", _nrt=False" if loop is _multirate.multirate_steps else ""
-        parts.append(_copied(loop, loop.__name__, renames, lean))
+    for loop, suffix, flags in _LOOPS:
+        parts.append(_copied(loop, loop.__name__, {func.__name__: func.__name__ + suffix for func in _GENERIC}, flags))
     return "\n\n\n".join(parts) + "\n"
 
 

@@ -28,6 +28,7 @@ from .simulate import (
     _grid,
     _Run,
     check_call,
+    checked_implementation,
     finish_run,
     run_attrs,
     simulate,
@@ -116,7 +117,7 @@ def simulate_batch(
     rows: list[dict] = []
     results: list[SimulationResult] | None = [] if keep_results else None
     kernels = None
-    implementation = Implementation() if implementation is None else implementation
+    implementation = checked_implementation(implementation)
     if implementation.sampled or any(k.startswith("implementation.") for v in variations for k in v):
         for index, variation in enumerate(variations):
             prob, ctrl = apply_variation(problem, controller, variation)

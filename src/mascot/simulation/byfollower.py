@@ -45,6 +45,7 @@ from .simulate import (
     _Run,
     attach_sampler,
     check_call,
+    checked_implementation,
     finish_run,
     multirate_arrays,
     run_attrs,
@@ -154,9 +155,7 @@ def run_by_follower(problem: Problem, controller: Controller, variations: Sequen
     solver, t0, t1 = check_call(problem, controller, solver, t0, t1)
     if solver.multirate:
         raise ValueError("solver.multirate: follower-by-follower solves give every follower its own steps already")
-    implementation = Implementation() if implementation is None else implementation
-    if not isinstance(implementation, Implementation):
-        raise TypeError(f"implementation: expected an Implementation, got {type(implementation).__name__}")
+    implementation = checked_implementation(implementation)
     solves = _Solves(problem, controller, variations, solver, implementation, _grid(float(t0), float(t1), saveat),
                      float(t0), float(t1))  # fmt: skip
     rows: list[dict] = []

@@ -199,9 +199,7 @@ def simulate(
         Signals on the output grid up to where the solve stopped, statistics and status.
     """
     solver, t0, t1 = check_call(problem, controller, solver, t0, t1)
-    implementation = Implementation() if implementation is None else implementation
-    if not isinstance(implementation, Implementation):
-        raise TypeError(f"implementation: expected an Implementation, got {type(implementation).__name__}")
+    implementation = checked_implementation(implementation)
     implementation.check(problem, t0, t1)
     if solver.multirate and implementation.sampled:
         raise ValueError(
@@ -305,6 +303,15 @@ def simulate(
     if throw and not result.success:
         raise SimulationError(result.message, result)
     return result
+
+
+def checked_implementation(implementation) -> Implementation:
+    """The implementation of a run: the ideal continuous loop when None; a TypeError naming the
+    field for anything but an ``Implementation``."""
+    implementation = Implementation() if implementation is None else implementation
+    if not isinstance(implementation, Implementation):
+        raise TypeError(f"implementation: expected an Implementation, got {type(implementation).__name__}")
+    return implementation
 
 
 def check_call(problem, controller, solver, t0, t1) -> tuple[SolverOptions, float, float]:

@@ -55,6 +55,7 @@ from .._version import __version__
 from ..reader import Reader, kind_of, parse_toml, read_text, shipped_text
 from ..scenario import BUILTIN, Scenario, ScenarioError, builtin_scenario, check_output_times, load_scenario
 from ..simulation._engine import initial_state
+from ..simulation.batch import SOLVES
 from ..simulation.numerics.tableaux import METHODS, STEP_CONTROLS
 from ..simulation.variations import apply_implementation, apply_variation, check_same_structure
 
@@ -83,7 +84,6 @@ TOP_KEYS = (
     "random",
 )
 DIRECTIONS = ("none", "all", "a1", "a2")
-SOLVES = ("network", "by_follower")
 DISTRIBUTIONS = ("uniform", "normal", "loguniform", "choice")
 AGENT_FIELDS = ("x0", "v0", "a1", "a2")
 BUILTIN_SWEEPS = ("directions-case1",)
