@@ -1,6 +1,6 @@
 """Benchmark: a sampled-data Scheme 1 (filtered alpha-dot) against the continuous run, same process.
 
-Run by hand: ``python bench/sampled.py [--repeat N]``. Rows:
+Run by hand: ``python bench/sampled.py [--repeat N] [--batch N]``. Rows:
 
 1. the issue's configuration: Case 1 over 30 s at T = 1 ms (30,000 samples) against the
    continuous filtered run over 30 s. With the paper's gains the sampled run escapes at about
@@ -12,7 +12,9 @@ Run by hand: ``python bench/sampled.py [--repeat N]``. Rows:
    run of the same controller.
 
 Each time is the best of ``--repeat`` warm runs (solve time only, compilation excluded), the
-two alternated. The last line is ``ratio: <sampled / continuous of row 3>``.
+two alternated. ``--batch N`` also runs N digital runs of row 3 (each with its own noise seed, noise_x = 1e-4)
+through ``simulate_batch``, on every numba thread against one thread (the baseline), the two
+alternated, best of ``--repeat``. The last line is ``ratio: <sampled / continuous of row 3>``.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import platform
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--batch", type=int, default=0, help="digital runs of row 3 in simulate_batch")
     args = parser.parse_args()
 
     import mascot
@@ -63,8 +66,38 @@ def main() -> None:
                 + (f"{1e6 * best[kind] / r.stats['samples']:>9.2f}" if r.stats.get("samples") else f"{'':>9}")
             )
         print(f"{label:<28} sampled / continuous: {best['sampled'] / best['continuous']:.3f}")
+    if args.batch:
+        batch_rows(problem, reduced, solver, args.batch, args.repeat)
     last = rows[2][1]
     print(f"ratio: {last['sampled'] / last['continuous']:.4f}")
+
+
+def batch_rows(problem, controller, solver, count: int, repeat: int) -> None:
+    """``simulate_batch`` of ``count`` digital runs on every numba thread against one thread."""
+    import time
+
+    import numba
+
+    import mascot
+    from mascot.simulation.implementation import Implementation
+
+    impl = Implementation(sample_period=1e-3, noise_x=1e-4, seed=0)
+    variations = [{"implementation.seed": seed} for seed in range(count)]
+    threads = numba.get_num_threads()
+    best = {}
+    for _ in range(repeat + 1):  # the first round compiles
+        for used in (threads, 1):
+            numba.set_num_threads(used)
+            start = time.perf_counter()
+            batch = mascot.simulate_batch(problem, controller, variations, t1=30.0, solver=solver,
+                                          implementation=impl)  # fmt: skip
+            best[used] = min(best.get(used, float("inf")), time.perf_counter() - start)
+            statuses = sorted({row["status"] for row in batch.rows})
+    numba.set_num_threads(threads)
+    print(
+        f"simulate_batch, {count} digital runs of row 3 ({', '.join(statuses)}): "
+        f"{threads} threads {best[threads]:.3f} s, 1 thread {best[1]:.3f} s, speedup {best[1] / best[threads]:.2f}"
+    )
 
 
 if __name__ == "__main__":

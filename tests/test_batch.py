@@ -74,3 +74,21 @@ def test_every_entry_point_records_the_same_attributes():
     assert batched.attrs == single.attrs
     assert split.attrs == {**single.attrs, "solve": "by_follower"}
     assert single.attrs["t1"] == 0.2 and single.attrs["solver_method"] == "DOP853"
+
+
+def test_digital_runs_on_threads_match_one_by_one_runs_and_keep_their_order():
+    # The sample loop releases the GIL: the runs go on numba's threads, each exactly as alone.
+    problem, controller = mascot.case1(), mascot.Scheme1(alpha_dot="filtered")
+    impl = mascot.Implementation(sample_period=1e-3, noise_x=1e-4, seed=0)
+    variations = [{"implementation.seed": seed} for seed in range(4)] + [{"agents.x0": [0.3, 0.1, 0.2, 0.0]}]
+    batch = simulate_batch(problem, controller, variations, t1=0.05, implementation=impl, keep_results=True)
+    assert [row["run"] for row in batch.rows] == list(range(5))
+    for variation, row, result in zip(variations, batch.rows, batch.results, strict=True):
+        prob, ctrl = apply_variation(problem, controller, variation)
+        seed = variation.get("implementation.seed", 0)
+        single = mascot.simulate(prob, ctrl, t1=0.05, implementation=mascot.Implementation(
+            sample_period=1e-3, noise_x=1e-4, seed=seed))  # fmt: skip
+        np.testing.assert_array_equal(result.states, single.states)
+        np.testing.assert_array_equal(result.x_measured, single.x_measured)
+        assert row["status"] == single.status and row["samples"] == single.stats["samples"] == 50
+    assert not np.array_equal(batch.results[0].x_measured, batch.results[1].x_measured)

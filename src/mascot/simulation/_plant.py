@@ -64,12 +64,13 @@ _HOOKS = (
     _byfollower.evaluate_coupled, _byfollower.record_coupled, _byfollower.finish_coupled,
 )  # fmt: skip
 # (loop, the suffix of the kind it calls, its compile flags): the multirate macro steps allocate
-# nothing and are compiled without reference counting (see ``_loop_source``).
+# nothing and are compiled without reference counting (see ``_loop_source``); the sample loop
+# releases the GIL, so that a batch of digital runs goes on threads (``simulate_batch``).
 _LOOPS = (
     (_multirate.multirate_steps, "_coupled", ", _nrt=False"),
     (_multirate.advance_multirate, "_coupled", ""),
     (_sampled.measure_and_communicate, "", ""),
-    (_sampled.run_sampled, "", ""),
+    (_sampled.run_sampled, "", ", nogil=True"),
     (_sampled.derive_held, "", ""),
 )
 _TRANSPLANTED = (*_GENERIC, *_HOOKS, *(loop for loop, _, _ in _LOOPS))

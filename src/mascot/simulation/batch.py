@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 
 import numba
 import numpy as np
@@ -85,8 +86,8 @@ def simulate_batch(
         Also return each run's ``SimulationResult``.
     implementation : Implementation, optional
         A digital, networked controller for every run (variations may set
-        ``implementation.<field>``); solving the whole network, such runs are solved one after
-        the other by ``simulate`` (the sample loop has no parallel batch form).
+        ``implementation.<field>``); solving the whole network, such runs are solved by
+        ``simulate`` on ``numba.get_num_threads()`` threads (the sample loop releases the GIL).
     solve : {"network", "by_follower"}
         Every run as one solve of the whole network, or follower by follower on a graph without
         cycles, a follower's solve shared by the runs that agree on it and everything upstream
@@ -119,15 +120,9 @@ def simulate_batch(
     kernels = None
     implementation = checked_implementation(implementation)
     if implementation.sampled or any(k.startswith("implementation.") for v in variations for k in v):
-        for index, variation in enumerate(variations):
-            prob, ctrl = apply_variation(problem, controller, variation)
-            check_same_structure(problem, prob, variation)
-            impl = apply_implementation(implementation, variation)
-            result = simulate(prob, ctrl, t0=t0, t1=t1, saveat=saveat, solver=solver, implementation=impl)
-            rows.append(batch_row(index, variation, result, ctrl))
-            if results is not None:
-                results.append(result)
-        return BatchResult(rows, results, time.perf_counter() - start)
+        done = _sampled_runs(problem, controller, variations, implementation, t0, t1, saveat, solver, keep_results)
+        return BatchResult([row for row, _ in done], [r for _, r in done] if keep_results else None,
+                           time.perf_counter() - start)  # fmt: skip
     for first in range(0, len(variations), chunk_size):
         chunk = variations[first : first + chunk_size]
         pairs = [apply_variation(problem, controller, v) for v in chunk]
@@ -177,6 +172,28 @@ def simulate_batch(
             if results is not None:
                 results.append(result)
     return BatchResult(rows, results, time.perf_counter() - start)
+
+
+def _sampled_runs(problem, controller, variations, implementation, t0, t1, saveat, solver, keep) -> list:
+    """(row, result when ``keep``) of each digital run, on ``numba.get_num_threads()`` threads.
+
+    The sample loop releases the GIL, so the threads run the compiled loops side by side; the
+    first run goes alone, compiling the code that every later one shares.
+    """
+
+    def one(index: int):
+        variation = variations[index]
+        prob, ctrl = apply_variation(problem, controller, variation)
+        check_same_structure(problem, prob, variation)
+        impl = apply_implementation(implementation, variation)
+        result = simulate(prob, ctrl, t0=t0, t1=t1, saveat=saveat, solver=solver, implementation=impl)
+        return batch_row(index, variation, result, ctrl), result if keep else None
+
+    if not variations:
+        return []
+    first = one(0)
+    with ThreadPoolExecutor(max_workers=numba.get_num_threads()) as pool:
+        return [first, *pool.map(one, range(1, len(variations)))]
 
 
 def simulate_by_follower(
