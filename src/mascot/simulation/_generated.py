@@ -23,6 +23,8 @@ def _placeholder(name: str) -> Callable:
 controller_kernel = _placeholder("controller_kernel")
 # ``env.nussbaum``: the Nussbaum functions the controllers hold, dispatched by registry code.
 nussbaum = _placeholder("nussbaum")
+# What ``env.nussbaum`` holds: ``nussbaum``, or 0 for a kernel that calls it as a global.
+env_nussbaum = _placeholder("env_nussbaum")
 # The right-hand sides: the whole network's, with the input held, of a set of followers.
 rhs = _placeholder("rhs")
 rhs_held = _placeholder("rhs_held")

@@ -33,7 +33,7 @@ import numpy as np
 
 from .. import _compiled, interface
 from ..interface import PLANT_SIGNALS, Plant
-from . import _byfollower, _generated, _monitor, _multirate, _sampled, _solver
+from . import _byfollower, _generated, _inline, _monitor, _multirate, _sampled, _solver
 from .numerics import step
 from .numerics.control import initial_step
 from .numerics.dense import dop853_rows
@@ -48,6 +48,7 @@ _TEMPLATE_EXPORTS = (
     (_monitor, ("Monitor",)),
     (_solver, ("Network", "whole")),
     (step, ("ST_H", "StepOptions")),
+    (_inline, ("inline_kernel",)),
 )
 # The loops whose source is copied into every generated module (see ``_loop_source``): the
 # functions that reach the closed loop through ``evaluate`` (one copy per kind of loop, named
@@ -78,7 +79,11 @@ _TRANSPLANTED = (*_GENERIC, *_HOOKS, *(loop for loop, _, _ in _LOOPS))
 
 def _free_names(func: Callable) -> set[str]:
     """The global names ``func`` reads (names loaded but never bound in it)."""
-    tree = ast.parse(textwrap.dedent(inspect.getsource(func)))
+    return _free_names_of(ast.parse(textwrap.dedent(inspect.getsource(func))))
+
+
+def _free_names_of(tree: ast.AST) -> set[str]:
+    """The names read but never bound in ``tree``."""
     bound = {a.arg for node in ast.walk(tree) if isinstance(node, ast.arguments) for a in node.args}
     bound |= {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)}
     loads = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load)}
@@ -228,7 +233,7 @@ def rhs(t, y, p, dy, sig, counters):
         dy[i] = xdot[i]
     counters[0] += 1.0
     write_sig = sig.shape[0] > 0
-    env = Env(x, v, xdot, gd, lead, nussbaum, x_nb, v_nb, plant.followers)
+    env = Env(x, v, xdot, gd, lead, env_nussbaum, x_nb, v_nb, plant.followers)
     controller_kernel(t, y[2 * n :], plant, env, q, dy[2 * n :], u, sig[N_PLANT_SIGNALS:], counters)
     for i in range(n):
 {_EPILOGUE.format(comment=_SIGNAL_ROWS_COMMENT)}
@@ -255,7 +260,7 @@ def rhs_subset(t, y, p, dy, sig, counters, agents, needed):
         dy[i] = xdot[i]
     counters[0] += 1.0
     write_sig = sig.shape[0] > 0
-    env = Env(x, v, xdot, gd, lead, nussbaum, x_nb, v_nb, agents)
+    env = Env(x, v, xdot, gd, lead, env_nussbaum, x_nb, v_nb, agents)
     controller_kernel(t, y[2 * n :], plant, env, q, dy[2 * n :], u, sig[N_PLANT_SIGNALS:], counters)
     for i in agents:
 {_EPILOGUE.format(comment="")}
@@ -281,7 +286,7 @@ def rhs_held(t, y, p, dy, sig, counters, agents):
     counters[0] += 1.0
     write_sig = sig.shape[0] > 0
     if y.size > 2 * n:
-        env = Env(S.xm, S.vm, S.zeros, S.zeros, S.lead, nussbaum, S.x_nb, S.v_nb, agents)
+        env = Env(S.xm, S.vm, S.zeros, S.zeros, S.lead, env_nussbaum, S.x_nb, S.v_nb, agents)
         tc = S.clock[0] if S.euler else t
         controller_kernel(tc, y[2 * n :], plant, env, q, dy[2 * n :], S.u_scratch, sig[N_PLANT_SIGNALS:], counters)
         if not S.euler:
@@ -332,8 +337,10 @@ def _template(nonlinear: tuple) -> str:
     return "\n".join(lines) + "\n" + template.replace("UF_LINE", line)
 
 
-def _nussbaum_source(classes: tuple) -> str:
-    """``nussbaum(code, c, k)``: the compiled functions of ``classes``, selected by their registry code."""
+def _nussbaum_source(classes: tuple, in_env: bool = True) -> str:
+    """``nussbaum(code, c, k)``: the compiled functions of ``classes``, selected by their registry
+    code, and ``env_nussbaum``, what ``env.nussbaum`` holds: that dispatch, or 0 where the kernel
+    is a copy that calls it as a global (``_parallel_kernel_source``)."""
     lines = ['@njit(cache=CACHE, inline="always")', "def nussbaum(code, c, k):"]
     if not classes:
         lines.append("    return 0.0, 0.0")
@@ -342,7 +349,58 @@ def _nussbaum_source(classes: tuple) -> str:
         lines.append(f"        return nussbaum_{cls.code}(k, c)")
     if classes:
         lines.append(f"    return nussbaum_{classes[-1].code}(k, c)")
+    lines.append("")
+    lines.append("" if in_env else f"{_KERNEL_PREFIX}nussbaum = nussbaum")
+    lines.append(f"env_nussbaum = {'nussbaum' if in_env else '0'}")
     return "\n".join(lines) + "\n"
+
+
+_KERNEL_PREFIX = "_kernel_"  # the globals of a parallel kernel copied into a generated module
+
+
+def _parallel_kernel_source(kernel: Callable) -> str | None:
+    """``controller_kernel``: a copy of a kernel compiled for parallel threads, when its source can
+    live in a generated module, compiled there (and cached) with ``parallel=True``.
+
+    Handed ``env`` from a serial rhs, the kernel would receive the Nussbaum dispatch as a function
+    value, whose address numba embeds, and then refuses to cache rhs and the loops ("dynamic
+    globals"); the copy calls the module's dispatch as a global instead (``env.nussbaum``
+    rewritten), importing every other global it reads from the kernel's own module.
+    """
+    func = getattr(kernel, "py_func", kernel)
+    if not isinstance(func, types.FunctionType) or func.__closure__ or func.__defaults__ or func.__kwdefaults__:
+        return None
+    try:
+        tree = ast.parse(textwrap.dedent(inspect.getsource(func)))
+    except (OSError, TypeError, SyntaxError):
+        return None
+    if len(tree.body) != 1 or not isinstance(tree.body[0], ast.FunctionDef) or func.__code__.co_argcount != 9:
+        return None
+    node = tree.body[0]
+    node.decorator_list = []  # the copy has its own; names read only there are not imported
+    env = func.__code__.co_varnames[3]
+    free = _free_names_of(node)
+    if any(name not in func.__globals__ and getattr(builtins, name, None) is None for name in free):
+        return None
+    imported = sorted(name for name in free if name in func.__globals__)
+
+    class Rewrite(ast.NodeTransformer):
+        def visit_Attribute(self, item: ast.Attribute) -> ast.AST:
+            if isinstance(item.value, ast.Name) and item.value.id == env and item.attr == "nussbaum":
+                return ast.copy_location(ast.Name(_KERNEL_PREFIX + "nussbaum", ast.Load()), item)
+            self.generic_visit(item)
+            return item
+
+        def visit_Name(self, item: ast.Name) -> ast.AST:
+            if isinstance(item.ctx, ast.Load) and item.id in imported:
+                return ast.copy_location(ast.Name(_KERNEL_PREFIX + item.id, ast.Load()), item)
+            return item
+
+    node = Rewrite().visit(node)
+    node.name = "controller_kernel"
+    node.decorator_list = [ast.parse("njit(cache=CACHE, parallel=True)", mode="eval").body]
+    lines = [f"from {func.__module__} import {name} as {_KERNEL_PREFIX}{name}" for name in imported]
+    return "\n".join([*lines, "", "", ast.unparse(ast.fix_missing_locations(node))]) + "\n"
 
 
 def _batch_source(n_q: int) -> str:
@@ -647,7 +705,7 @@ def _inlined(kernel: Callable) -> Callable:
     """The kernel for rhs: inlined into it unless compiled for parallel threads (see ``_on_disk``)."""
     if getattr(kernel, "targetoptions", {}).get("parallel", False):
         return kernel
-    return numba.njit(inline="always")(getattr(kernel, "py_func", kernel))
+    return _inline.inline_kernel(kernel)
 
 
 def _in_memory(
@@ -713,14 +771,18 @@ def _on_disk(
     follower by follower (an array function returns a new array, which only the counted build can)."""
     template, elementwise = _evaluate_elementwise(_template(nonlinear), sources)
     # The kernel is inlined into rhs (numba IR), so env.nussbaum is a direct call and rhs stays
-    # cacheable; a parallel kernel cannot be inlined into the serial rhs, and passing the
-    # dispatch to it embeds an address, so its module is compiled in memory every process
-    # (about 20 s for Scheme 1; numba's parfor lowering fails on a parallel rhs that inlines it).
-    # That lowering also fails for a parallel kernel called from a lean rhs: it is counted at once.
-    inline = not getattr(kernel_dispatcher(location), "targetoptions", {}).get("parallel", False)
+    # cacheable (``_inline``); a parallel kernel cannot be inlined into the serial rhs (numba's
+    # parfor lowering fails), so a copy of it calls the dispatch as a global
+    # (``_parallel_kernel_source``); one that cannot be copied is handed the dispatch, which
+    # embeds an address, and its module is compiled in memory every process (CACHE = False).
+    # The parfor lowering also fails for a parallel kernel called from a lean rhs: it is counted.
+    kernel = kernel_dispatcher(location)
+    inline = not getattr(kernel, "targetoptions", {}).get("parallel", False)
+    copied = None if inline else _parallel_kernel_source(kernel)
     if lean is None:
         lean = inline and "fx[:] = plant_f(" not in template and "gx[:] = plant_g(" not in template
-    body = "\n\n\n".join([*sources, *elementwise]) + "\n\n" + _nussbaum_source(nussbaums) + template + "\n\n"
+    body = "\n\n\n".join([*sources, *elementwise]) + "\n\n" + _nussbaum_source(nussbaums, copied is None)
+    body += (copied or "") + template + "\n\n"
     body += _loop_source()
     body += _batch_source(n_q)
     imports = "\n".join(
@@ -732,15 +794,15 @@ def _on_disk(
         assert place is not None
         imports += f"\nfrom {place[0]} import {place[1]} as actuator_{k}"
     header = _header(location[0], location[1], imports)
-    kernel_line = (
-        'controller_kernel = njit(inline="always")(_kernel.py_func)\n' if inline else "controller_kernel = _kernel\n"
-    )
-    flags = f"CACHE = {inline}\nLEAN = {lean}\nN_PLANT_SIGNALS = {len(PLANT_SIGNALS)}\n"
+    kernel_line = "controller_kernel = inline_kernel(_kernel)\n" if inline else ""
+    kernel_line += "controller_kernel = _kernel\n" if not inline and copied is None else ""
+    cache = inline or copied is not None
+    flags = f"CACHE = {cache}\nLEAN = {lean}\nN_PLANT_SIGNALS = {len(PLANT_SIGNALS)}\n"
     text = header + flags + kernel_line + "\n\n" + body
     digest = hashlib.sha256()
     digest.update(text.encode())
     # numba's cache does not see changes in imported code, so their sources enter the name.
-    modules = _key_modules() | {sys.modules[location[0]]}
+    modules = _key_modules() | {sys.modules[location[0]]} | _inline.env_callees(kernel)
     modules |= {sys.modules[m] for m, _ in places}
     modules |= {sys.modules[cls.__module__] for cls in nonlinear}
     for module in sorted(modules, key=lambda m: m.__name__):
@@ -760,9 +822,9 @@ def _on_disk(
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module
         spec.loader.exec_module(module)
-    # The module of a parallel kernel is written but compiled in memory (CACHE = False above).
+    # The module of a parallel kernel that cannot be copied is written but compiled in memory.
     return PlantKernels(
-        module.rhs, module.derive, module.initial_step, module.advance, inline, module.run_batch, module.run_sampled,
+        module.rhs, module.derive, module.initial_step, module.advance, cache, module.run_batch, module.run_sampled,
         module.derive_held, lean, module.advance_multirate, module.rhs_subset, module.advance_coupled,
         module.initial_step_coupled,
     )  # fmt: skip

@@ -24,7 +24,7 @@ from numba import njit
 from .._compiled import leader_eval
 from ..interface import Env
 from ._byfollower import Coupled
-from ._generated import advance_held, controller_kernel, nussbaum, rhs_held
+from ._generated import advance_held, controller_kernel, env_nussbaum, rhs_held
 from ._monitor import DIVERGED, RUNNING, SUCCESS, classify_failure
 from ._solver import Block, whole
 from .numerics.dense import no_feed
@@ -224,7 +224,7 @@ def run_sampled(y, fy, st, t1, k_stop, grid, out, p, opts, counters, mon, group)
                 group.xs[k, i] = y[i]
                 group.vs[k, i] = y[n + i]
         measure_and_communicate(k, tk, y, plant, S)
-        env = Env(S.xm, S.vm, S.zeros, S.zeros, S.lead, nussbaum, S.x_nb, S.v_nb, agents)
+        env = Env(S.xm, S.vm, S.zeros, S.zeros, S.lead, env_nussbaum, S.x_nb, S.v_nb, agents)
         controller_kernel(tk, y[ps:], plant, env, q, S.dyc, S.u_raw, S.sigc, counters)
         for i in agents:
             u = S.u_raw[i]

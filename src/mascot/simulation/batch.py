@@ -120,8 +120,8 @@ def simulate_batch(
     kernels = None
     implementation = checked_implementation(implementation)
     if implementation.sampled or any(k.startswith("implementation.") for v in variations for k in v):
-        done = _sampled_runs(problem, controller, variations, implementation, t0, t1, saveat, solver, keep_results)
-        return BatchResult([row for row, _ in done], [r for _, r in done] if keep_results else None,
+        ran = _sampled_runs(problem, controller, variations, implementation, t0, t1, saveat, solver, keep_results)
+        return BatchResult([row for row, _ in ran], [r for _, r in ran] if keep_results else None,
                            time.perf_counter() - start)  # fmt: skip
     for first in range(0, len(variations), chunk_size):
         chunk = variations[first : first + chunk_size]
