@@ -126,10 +126,15 @@ def _runs() -> dict[str, Callable[[], dict[str, object]]]:
     case1 = mascot.case1()
 
     def simulate(problem=case1, controller=ctrl, t1=3.0, **kwargs):
-        return lambda: result_arrays(mascot.simulate(problem, controller, t1=t1, **kwargs))
+        def run():
+            options = {k: v() if k == "solver" else v for k, v in kwargs.items()}
+            return result_arrays(mascot.simulate(problem, controller, t1=t1, **options))
+
+        return run
 
     def solver(**kwargs):
-        return mascot.SolverOptions(**kwargs)
+        # Made when the run runs: a base commit may refuse the options (a run it cannot do).
+        return lambda: mascot.SolverOptions(**kwargs)
 
     def network(n: int, graph):
         rng = np.random.default_rng(n)
@@ -260,7 +265,10 @@ def compute(only: list[str] | None = None, verbose: bool = True) -> dict[str, di
         if only and name not in only:
             continue
         start = time.perf_counter()
-        arrays = run()
+        try:
+            arrays = run()
+        except (ValueError, TypeError) as exc:  # refused (by a base commit that cannot do it)
+            arrays = {"status": "refused", "refused": str(exc).splitlines()[0]}
         out[name] = {key: _digest(value) for key, value in arrays.items()}
         if verbose:
             status = arrays.get("status", arrays.get("rows[0]", {}))
