@@ -56,6 +56,7 @@ nav:
       - Overview: reference/index.md
       - mascot.problem: reference/problem.md
       - mascot.control: reference/control.md
+      - mascot.pipeline: reference/pipeline.md
       - mascot.simulation: reference/simulation.md
       - mascot.analysis: reference/analysis.md
       - mascot.plotting: reference/plotting.md

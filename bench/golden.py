@@ -345,7 +345,12 @@ def main(argv: list[str] | None = None) -> int:
         now = compute(only)
         lines = compare(base, now)
         total = sum(len(v) for v in now.values())
+        same = [run for run in now if run in base and base[run] == now[run]]
         print("\n".join(lines) if lines else f"bit-identical: {total} arrays of {len(now)} runs against {args.base}")
+        if lines:
+            arrays = sum(len(now[run]) for run in same)
+            print(f"bit-identical: {arrays} arrays of {len(same)} of {len(now)} runs against {args.base}: "
+                  + ", ".join(same))  # fmt: skip
         return 1 if lines else 0
     now = compute(only)
     store = load_store()

@@ -24,7 +24,8 @@ EXAMPLES = DOCS / "examples"
 API_PAGES = {
     "problem": ("mascot.problem", "The plant: followers, graph, leader, actuator faults, and the problem they make."),
     "control": ("mascot.control", "Controllers, the fuzzy basis and the Nussbaum functions."),
-    "simulation": ("mascot.simulation", "simulate(), simulate_batch(), solver options, implementations, results."),
+    "pipeline": ("mascot.pipeline", "simulate(), simulate_batch(), simulate_by_follower(): the entry points."),
+    "simulation": ("mascot.simulation", "The engine under them: solver options, implementations, results."),
     "analysis": ("mascot.analysis", "Metrics over every accepted step, comparison tables, the bound of eq. (53)."),
     "plotting": ("mascot.plotting", "The paper's figures and comparison figures, from results only."),
     "cases": ("mascot.cases", "The paper's Case 1 and Case 2, their mixed-direction variants, the compared schemes."),

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 import mascot
-from mascot.simulation.batch import apply_variation, simulate_batch
+from mascot.pipeline import simulate_batch
+from mascot.simulation.variations import apply_variation
 
 
 def test_batch_runs_match_single_runs_and_keep_their_order():
@@ -64,7 +65,7 @@ def test_batch_rejects_bad_variations():
 
 
 def test_every_entry_point_records_the_same_attributes():
-    from mascot.simulation.batch import simulate_by_follower
+    from mascot.pipeline import simulate_by_follower
 
     problem, controller = mascot.case1(), mascot.paper_controller()
     solver = mascot.SolverOptions(method="DOP853", rtol=1e-7)

@@ -10,7 +10,7 @@ import pytest
 import mascot
 from mascot.analysis.studies import row_outcome
 from mascot.cases import fixed_gain_controller
-from mascot.simulation.batch import simulate_batch, simulate_by_follower
+from mascot.pipeline import simulate_batch, simulate_by_follower
 from mascot.simulation.byfollower import follower_order, sharing_groups
 from mascot.studies import SweepError, builtin_sweep, loads_sweep, read_table, run_sweep
 

@@ -105,3 +105,36 @@ def test_the_graph_builder_sees_lazy_imports_and_finds_a_cycle():
 def test_no_import_cycle_in_the_package():
     found = cycles(import_graph())
     assert not found, "import cycles: " + "; ".join(" <-> ".join(c) for c in found)
+
+
+# The layers, lowest first: a module may import its own layer and those below, never one above.
+# ``mascot.simulation.result`` reaching ``mascot.plotting.figures`` (``result.plot``, inside the
+# method) is the one edge allowed upward: the figure reads the result it is handed, nothing else.
+LAYERS = (
+    ("mascot.simulation",),
+    ("mascot.analysis", "mascot.plotting"),
+    ("mascot.pipeline",),
+    ("mascot.studies", "mascot.tuning"),
+    ("mascot.app", "mascot.cli"),
+)
+ALLOWED_UP = {("mascot.simulation.result", "mascot.plotting.figures")}
+
+
+def _layer(module: str) -> int | None:
+    for k, prefixes in enumerate(LAYERS):
+        if any(module == p or module.startswith(p + ".") for p in prefixes):
+            return k
+    return None
+
+
+def test_layers_point_one_way():
+    graph = import_graph()
+    upward = sorted(
+        f"{a} -> {b}"
+        for a, targets in graph.items()
+        for b in targets
+        if _layer(a) is not None and _layer(b) is not None and _layer(b) > _layer(a) and (a, b) not in ALLOWED_UP
+    )
+    assert not upward, "imports of a higher layer: " + "; ".join(upward)
+    # The checker itself: the engine importing the metrics would be caught.
+    assert _layer("mascot.analysis.metrics") > _layer("mascot.simulation.batch")

@@ -420,8 +420,8 @@ def test_workers_must_import_the_calling_script_safely(tmp_path):
 
 def test_a_run_whose_class_changes_is_compared_again_one_round_tighter(monkeypatch):
     """run_chunk's rounds, with the simulator replaced by a table of outcomes per tolerance."""
-    import mascot.simulation.batch as batch_module
-    from mascot.simulation.batch import BatchResult
+    import mascot.pipeline as batch_module
+    from mascot.pipeline import BatchResult
     from mascot.studies.execute import run_chunk
 
     def row(status, error):
@@ -440,7 +440,7 @@ def test_a_run_whose_class_changes_is_compared_again_one_round_tighter(monkeypat
 
     monkeypatch.setattr(batch_module, "simulate_batch", fake)
     sweep = loads_sweep(SMALL)
-    from mascot.simulation.simulate import tightened
+    from mascot.analysis.verification import tightened
 
     solvers = [tightened(sweep.solver, 100.0), tightened(tightened(sweep.solver, 100.0), 100.0)]
     variations = [{"controller.rho1": 10.0 + k} for k in range(3)]

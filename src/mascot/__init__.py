@@ -23,17 +23,9 @@ from .control import (
     Scheme2,
     nussbaum,
 )
+from .pipeline import simulate, simulate_batch, simulate_by_follower
 from .problem import Agents, DeadZone, Graph, Leader, NoFault, Problem
-from .simulation import (
-    Implementation,
-    Link,
-    SimulationError,
-    SimulationResult,
-    SolverOptions,
-    simulate,
-    simulate_batch,
-    simulate_by_follower,
-)
+from .simulation import Implementation, Link, SimulationError, SimulationResult, SolverOptions
 
 # The application layer (mascot.app) imports matplotlib and xarray: loaded on first use.
 _APP = ("run_scenario", "compare", "reproduce", "with_overrides")

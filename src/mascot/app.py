@@ -20,9 +20,10 @@ from .analysis import comparison_markdown, comparison_rows, describe_metric, the
 from .cases import CASES, SCHEME_LABELS, SCHEMES
 from .control.scheme1 import Scheme1
 from .control.scheme2 import RECONSTRUCTION_NOTE
+from .pipeline import simulate
 from .plotting import comparison_figures, paper_figures
 from .scenario import PAPER_CASES, Scenario, ScenarioError, builtin_scenario, loads_scenario
-from .simulation import SolverOptions, simulate
+from .simulation import SolverOptions
 from .studies.execute import SweepOutcome
 
 __all__ = [

@@ -1,4 +1,5 @@
-"""Analysis of results: tracking metrics and the paper's theoretical quantities."""
+"""Analysis of results: tracking metrics, the verification of a run at tighter tolerances, and the
+paper's theoretical quantities."""
 
 from .comparison import comparison_markdown, comparison_rows
 from .metrics import (
@@ -15,9 +16,11 @@ from .metrics import (
     tracking_metrics,
 )
 from .theory import h_spectrum, lambda_max_h_inv, lambda_min_h, sigma, theory_summary, ultimate_bound
+from .verification import compare_runs, tightened, verify
 
 __all__ = [
     "METRIC_DESCRIPTIONS",
+    "compare_runs",
     "comparison_markdown",
     "comparison_rows",
     "control_energy",
@@ -34,6 +37,8 @@ __all__ = [
     "settling_time",
     "sigma",
     "theory_summary",
+    "tightened",
     "tracking_metrics",
     "ultimate_bound",
+    "verify",
 ]

@@ -21,6 +21,7 @@ import pandas as pd
 
 __all__ = [
     "error_column",
+    "pareto_mask",
     "tracks",
     "outcomes",
     "outcome_of",
@@ -246,3 +247,13 @@ def study_markdown(frame: pd.DataFrame, meta: dict, figures: list[str], band: fl
     if figures:
         lines += ["## Figures", ""] + [f"- [{name}]({name})" for name in figures] + [""]
     return "\n".join(lines)
+
+
+def pareto_mask(values: np.ndarray) -> np.ndarray:
+    """Rows of ``values`` (to be minimised, one column per objective) that no other row dominates."""
+    keep = np.ones(len(values), dtype=bool)
+    for i in range(len(values)):
+        others = np.delete(values, i, axis=0)
+        dominated = np.all(others <= values[i], axis=1) & np.any(others < values[i], axis=1)
+        keep[i] = not dominated.any()
+    return keep

@@ -49,7 +49,7 @@ def front_figure(frame, base: dict, chosen: int | None, base_label: str = "base 
     """Worst tracking error against worst peak |u| of the complete trials, the feasible front, the base."""
     import matplotlib.pyplot as plt
 
-    from ..tuning.run import pareto_mask
+    from ..analysis.studies import pareto_mask
 
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     columns = ["evaluated_worst_error", "evaluated_worst_peak_abs_u"]

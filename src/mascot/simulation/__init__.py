@@ -1,13 +1,15 @@
-"""The simulator: one entry point, ``simulate``, its batched form, and the result they return."""
+"""The engine: ``solve`` integrates one closed loop, ``solve_batch`` many variants of one, and the
+result they return. ``mascot.simulate``, ``mascot.simulate_batch`` and
+``mascot.simulate_by_follower`` (``mascot.pipeline``) run these and add the verification and a
+batch's rows."""
 
-from .batch import BatchResult, simulate_batch, simulate_by_follower
+from .batch import solve_batch
 from .implementation import Implementation, Link, SampledData
 from .result import SIGNAL_UNITS, Extrema, SimulationError, SimulationResult, Verification
-from .simulate import SolverOptions, simulate
+from .simulate import SolverOptions, solve
 
 __all__ = [
     "SIGNAL_UNITS",
-    "BatchResult",
     "Extrema",
     "Implementation",
     "Link",
@@ -16,7 +18,6 @@ __all__ = [
     "SimulationResult",
     "SolverOptions",
     "Verification",
-    "simulate",
-    "simulate_batch",
-    "simulate_by_follower",
+    "solve",
+    "solve_batch",
 ]

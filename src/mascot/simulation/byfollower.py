@@ -21,8 +21,7 @@ with ``simulate_batch`` to the solver tolerance, not to the last bit (other step
 from __future__ import annotations
 
 import json
-import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -52,9 +51,9 @@ from .simulate import (
     sampled_record,
     start_run,
 )
-from .variations import BatchResult, apply_implementation, apply_variation, batch_row, check_same_structure
+from .variations import apply_implementation, apply_variation, check_same_structure
 
-__all__ = ["run_by_follower", "follower_order", "sharing_groups"]
+__all__ = ["solve_by_follower", "follower_order", "sharing_groups"]
 
 _PER_AGENT = "agents."
 _FIRST_RECORD = 4096
@@ -147,19 +146,21 @@ class _Solve:
         return int(self.run.st[ST_STATUS])
 
 
-def run_by_follower(problem: Problem, controller: Controller, variations: Sequence[dict], t0, t1, saveat,
-                    solver: SolverOptions | None, keep_results: bool,
-                    implementation: Implementation | None) -> BatchResult:  # fmt: skip
-    """``simulate_batch(..., solve="by_follower")`` (see ``simulate_by_follower``)."""
-    start = time.perf_counter()
+def solve_by_follower(problem: Problem, controller: Controller, variations: Sequence[dict], t0, t1, saveat,
+                      solver: SolverOptions | None,
+                      implementation: Implementation | None) -> Iterator[tuple]:  # fmt: skip
+    """(index, variation, result, its controller) of every run, solved follower by follower
+    (``mascot.simulate_by_follower``); the call is checked at once, the runs solved as they are read."""
     solver, t0, t1 = check_call(problem, controller, solver, t0, t1)
     if solver.multirate:
         raise ValueError("solver.multirate: follower-by-follower solves give every follower its own steps already")
     implementation = checked_implementation(implementation)
     solves = _Solves(problem, controller, variations, solver, implementation, _grid(float(t0), float(t1), saveat),
                      float(t0), float(t1))  # fmt: skip
-    rows: list[dict] = []
-    results: list[SimulationResult] | None = [] if keep_results else None
+    return _runs(solves, variations, float(t1))
+
+
+def _runs(solves: _Solves, variations: Sequence[dict], t1: float) -> Iterator:
     order = solves.order
     for r, variation in enumerate(variations):
         parts = {i: solves.solve(r, i, t1) for i in order}
@@ -169,11 +170,7 @@ def run_by_follower(problem: Problem, controller: Controller, variations: Sequen
         for i in order:
             if i != failing and parts[i].t > t_stop:
                 parts[i] = solves.solve(r, i, t_stop)
-        result = _assemble(solves, r, parts, failing)
-        rows.append(batch_row(r, variation, result, solves.pairs[r][1]))
-        if results is not None:
-            results.append(result)
-    return BatchResult(rows, results, time.perf_counter() - start)
+        yield r, variation, _assemble(solves, r, parts, failing), solves.pairs[r][1]
 
 
 class _Solves:

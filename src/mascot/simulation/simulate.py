@@ -1,10 +1,16 @@
-"""``simulate``: the one entry point that integrates a closed loop."""
+"""``solve``: integrate one closed loop (what ``mascot.simulate`` runs, before it verifies).
+
+The pipeline of a run: validate the call (``check_call``), plan it (pack the problem and the
+controller, pick the compiled kernels, attach a digital controller's sampler), drive the solver
+loop (single-rate, multirate or sampled), and name the result (``finish_run``). ``simulate_batch``
+and the follower-by-follower solve use the same pieces.
+"""
 
 from __future__ import annotations
 
 import re
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numba
@@ -39,9 +45,9 @@ from ._monitor import (
 from .implementation import Implementation, SampledData, pack_sampler
 from .numerics.step import ST_GRID, ST_H, ST_REJECTED, ST_STATUS, ST_STEPS, ST_T, StepOptions
 from .numerics.tableaux import METHODS, STEP_CONTROLS, tableau
-from .result import Extrema, SimulationError, SimulationResult, Verification
+from .result import Extrema, SimulationResult
 
-__all__ = ["SolverOptions", "simulate"]
+__all__ = ["SolverOptions", "solve"]
 
 # Plant signals whose extrema over every accepted step the solver keeps.
 EXTREMA_SIGNALS = ("dx", "u", "uF")
@@ -142,7 +148,7 @@ def _grid(t0: float, t1: float, saveat, max_output_times: int = MAX_OUTPUT_TIMES
     return grid
 
 
-def simulate(
+def solve(
     problem: Problem,
     controller: Controller,
     *,
@@ -151,16 +157,13 @@ def simulate(
     saveat=None,
     solver: SolverOptions | None = None,
     progress: bool = False,
-    throw: bool = False,
     metadata: dict | None = None,
-    verify: bool = False,
-    verify_factor: float = 100.0,
-    verify_rtol: float = 1e-2,
     max_output_times: int = MAX_OUTPUT_TIMES,
     max_output_bytes: float = 4 * 2**30,
     implementation: Implementation | None = None,
 ) -> SimulationResult:
-    """Integrate the closed loop of ``problem`` under ``controller`` from t0 to t1.
+    """Integrate the closed loop of ``problem`` under ``controller`` from t0 to t1 (``mascot.simulate``
+    without its verification and ``throw``).
 
     Parameters
     ----------
@@ -176,15 +179,8 @@ def simulate(
         Integrator settings (RK45, rtol 1e-6, atol 1e-9 by default).
     progress : bool
         Show a progress bar (the integration pauses and resumes without changing its steps).
-    throw : bool
-        Raise ``SimulationError`` (carrying the partial result) when the solve fails, instead of
-        returning a result whose ``status`` says so.
     metadata : dict, optional
         Extra entries for ``result.attrs`` (for example the scenario the run came from).
-    verify : bool
-        Solve again with rtol and atol divided by ``verify_factor`` and attach the comparison
-        (``result.verification``): the run is *converged* when the status is the same and every
-        metric of ``tracking_metrics`` changes by at most ``verify_rtol`` (relative).
     max_output_times, max_output_bytes : int, float
         Refuse a ``saveat`` that would save more output times, or hold more bytes of saved
         trajectories, than this (4 GiB by default).
@@ -295,13 +291,6 @@ def simulate(
     result = SimulationResult(
         done.t, done.signals, done.states, done.status, done.message, stats, attrs, done.extrema, sampled=record
     )
-    if verify:
-        result = verify_result(
-            result, problem, controller, t0=t0, t1=t1, saveat=saveat, solver=solver, factor=verify_factor,
-            rtol=verify_rtol, metadata=metadata, implementation=implementation,
-        )  # fmt: skip
-    if throw and not result.success:
-        raise SimulationError(result.message, result)
     return result
 
 
@@ -345,58 +334,6 @@ def _check_output_memory(points: int, problem: Problem, controller: Controller, 
             f"saveat: {points:,} output times of {n} agents would hold about {needed / 2**30:.3g} GiB of "
             f"trajectories; the limit is {limit / 2**30:.3g} GiB (a coarser saveat, or max_output_bytes)"
         )
-
-
-def tightened(solver: SolverOptions, factor: float) -> SolverOptions:
-    """The solver with rtol and atol divided by ``factor`` (and room for the extra steps)."""
-    steps = 0 if solver.max_steps == 0 else int(solver.max_steps * max(1.0, factor ** (1.0 / 5.0)) * 2)
-    return replace(solver, rtol=solver.rtol / factor, atol=solver.atol / factor, max_steps=steps)
-
-
-def compare_runs(result: SimulationResult, reference: SimulationResult, solver: SolverOptions, tolerance: float):
-    """The ``Verification`` of ``result`` by ``reference`` (the same run at tighter tolerances)."""
-    from ..analysis.metrics import tracking_metrics
-
-    def change(value, ref) -> float:
-        if np.isnan(value) and np.isnan(ref):
-            return 0.0
-        if np.isnan(value) or np.isnan(ref):
-            return float("inf")
-        return abs(value - ref) / max(abs(ref), 1e-300) if value != ref else 0.0
-
-    mine, theirs = tracking_metrics(result), tracking_metrics(reference)
-    ours = {"t_final": result.stats["t_final"], **mine["overall"]}
-    refs = {"t_final": reference.stats["t_final"], **theirs["overall"]}
-    changes, per_agent = {}, {}
-    for name, value in ours.items():
-        if name.endswith("_on_grid"):
-            continue  # a sample of the output grid, not a property of the solution
-        ref = refs.get(name, float("nan"))
-        changes[name] = (float(value), float(ref), float(change(value, ref)))
-        if name in mine["agents"][0] and len(theirs["agents"]) == len(mine["agents"]):
-            per_agent[name] = [change(a[name], b[name]) for a, b in zip(mine["agents"], theirs["agents"], strict=True)]
-    converged = result.status == reference.status and all(c[2] <= tolerance for c in changes.values())
-    converged = converged and all(max(c) <= tolerance for c in per_agent.values())
-    return Verification(
-        solver.rtol, solver.atol, result.status, reference.status, changes, float(tolerance), bool(converged), per_agent
-    )
-
-
-def verify_result(
-    result, problem, controller, *, t0, t1, saveat, solver, factor, rtol, metadata, implementation=None
-) -> SimulationResult:
-    """``result`` with its ``Verification`` attached: the same run at rtol, atol / factor."""
-    finite_scalar("verify_factor", factor, positive_only=True)
-    finite_scalar("verify_rtol", rtol, positive_only=True)
-    if factor <= 1.0:
-        raise ValueError(f"verify_factor: must be > 1 (the reference run must be tighter), got {factor}")
-    tight = tightened(solver, factor)
-    reference = simulate(
-        problem, controller, t0=t0, t1=t1, saveat=saveat, solver=tight, metadata=metadata, implementation=implementation
-    )
-    verification = compare_runs(result, reference, tight, rtol)
-    message = result.message + ("" if verification.converged else f"; {verification.summary()}")
-    return replace(result, verification=verification, message=message)
 
 
 def multirate_arrays(problem: Problem, controller: Controller, size: int) -> _multirate.Layout:
@@ -555,9 +492,10 @@ def finish_run(kernels, controller: Controller, problem: Problem, grid, run: _Ru
     stats["failing_agent"] = agent
     if has_denominator:
         i = int(np.argmin(diag[D_MIN]))
-        stats["min_alpha_dot_denominator"] = float(diag[D_MIN, i])
-        stats["min_alpha_dot_denominator_agent"] = i + 1
-        stats["t_min_alpha_dot_denominator"] = float(diag[D_MIN_T, i])
+        name = controller.singular_signal  # Scheme 1's: min_alpha_dot_denominator and so on
+        stats[f"min_{name}"] = float(diag[D_MIN, i])
+        stats[f"min_{name}_agent"] = i + 1
+        stats[f"t_min_{name}"] = float(diag[D_MIN_T, i])
         stats["near_singular"] = bool(diag[D_MIN, i] < NEAR_SINGULAR_DENOMINATOR) and status != "singular"
         if stats["near_singular"]:
             message += "; warning: " + controller.near_singular_message(

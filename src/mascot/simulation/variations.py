@@ -1,49 +1,22 @@
-"""What the runs of a batch share and how they differ: the variations, one structure, the rows.
+"""What the runs of a batch share and how they differ: the variations and one structure.
 
-``simulate_batch`` runs many variants of one problem, each solved as the whole network or follower
-by follower (``solve``); both build their runs with ``apply_variation`` and
-``apply_implementation``, check them with ``check_same_structure`` and report each run as one row
-of a ``BatchResult`` (``batch_row``).
+``solve_batch`` runs many variants of one problem, each solved as the whole network, on a thread
+or follower by follower (``solve``); every way builds its runs with ``apply_variation`` and
+``apply_implementation`` and checks them with ``check_same_structure``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
-import numpy as np
-
-from ..analysis.metrics import tracking_metrics
 from ..control.base import Controller
 from ..problem.problem import Problem
 from ._engine import schedule
 from .implementation import Implementation
-from .result import SimulationResult
 
-__all__ = ["BatchResult", "apply_variation", "apply_implementation", "check_same_structure", "batch_row"]
+__all__ = ["apply_variation", "apply_implementation", "check_same_structure"]
 
 _SECTIONS = ("agents", "fault", "controller", "implementation")
-
-
-@dataclass(frozen=True, eq=False)
-class BatchResult:
-    """Outcome of every run of a batch.
-
-    Attributes
-    ----------
-    rows : list of dict
-        Per run: its index, the variation, status, t_final, steps, right-hand-side evaluations
-        (``nfev``) and the controller's counters, the failing follower (0 when none), the
-        smallest exact alpha-dot denominator, a ``near_singular`` warning and the overall
-        (worst-agent) tracking metrics.
-    results : list of SimulationResult or None
-        The trajectories, when ``keep_results=True``.
-    wall_time_s : float
-        Time of the whole batch (s), compile included.
-    """
-
-    rows: list
-    results: list | None
-    wall_time_s: float
 
 
 def apply_variation(problem: Problem, controller: Controller, variation: dict) -> tuple[Problem, Controller]:
@@ -102,38 +75,3 @@ def check_same_structure(base: Problem, varied: Problem, variation: dict) -> Non
             f"variations: {sorted(k for k in variation if k.startswith('fault.'))} change the compiled schedule of "
             "a time-varying fault; run such variants in separate batches"
         )
-
-
-def batch_row(index: int, variation: dict, result: SimulationResult, controller: Controller) -> dict:
-    """One row of a batch's table: the variation, the status, the statistics and the metrics."""
-    stats = result.stats
-    row = {
-        "run": index,
-        **{k: _plain(v) for k, v in variation.items()},
-        "status": result.status,
-        "t_final": stats["t_final"],
-        "steps": stats["steps"],
-        "nfev": stats["nfev"],
-        **{name: stats[name] for name in controller.counter_names},
-        **_diagnostics(stats),
-        **tracking_metrics(result)["overall"],
-    }
-    if "transmissions" in stats:
-        row["samples"] = stats["samples"]
-        row["transmissions"] = stats["transmissions"]
-    return row
-
-
-def _diagnostics(stats: dict) -> dict:
-    """The failing follower (0 when none) and the alpha-dot denominator watch of one run."""
-    agent = stats.get("failing_agent")
-    return {
-        "failing_agent": 0 if agent is None else int(agent),
-        "min_alpha_dot_denominator": float(stats.get("min_alpha_dot_denominator", float("nan"))),
-        "near_singular": bool(stats.get("near_singular", False)),
-    }
-
-
-def _plain(value):
-    arr = np.asarray(value)
-    return arr.item() if arr.ndim == 0 else str(arr.tolist())

@@ -29,8 +29,8 @@ from pathlib import Path
 from typing import Any
 
 from .._version import __version__
+from ..analysis.verification import tightened
 from ..registry import plugin_modules
-from ..simulation.simulate import tightened
 from .spec import Sweep, SweepError
 
 __all__ = ["run_sweep", "SweepOutcome", "run_chunk", "read_table"]
@@ -115,8 +115,8 @@ def run_chunk(task: dict) -> tuple[int, list[dict]]:
     import numba
 
     from ..analysis.studies import verification_columns
+    from ..pipeline import simulate_batch, simulate_by_follower
     from ..scenario import loads_scenario
-    from ..simulation.batch import simulate_batch, simulate_by_follower
 
     numba.set_num_threads(1)
     for module in task.get("plugins", ()):

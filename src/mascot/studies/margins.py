@@ -31,8 +31,9 @@ from typing import Any
 import numpy as np
 
 from ..control.scheme1 import Scheme1
+from ..pipeline import simulate
 from ..simulation.implementation import Implementation
-from ..simulation.simulate import SolverOptions, simulate
+from ..simulation.simulate import SolverOptions
 
 __all__ = ["MarginSettings", "run_margins", "PERIODS"]
 

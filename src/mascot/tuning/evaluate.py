@@ -146,7 +146,7 @@ def evaluate_trial(task: dict) -> dict:
     """
     import numba
 
-    from ..simulation.batch import simulate_batch
+    from ..pipeline import simulate_batch
 
     start = time.perf_counter()
     numba.set_num_threads(1)

@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from .._version import __version__
+from ..analysis.studies import pareto_mask
 from ..registry import plugin_modules
 from ..studies.execute import (
     _DaskExecutor,
@@ -379,16 +380,6 @@ def read_trials(path: str | Path):
 
 
 # ------------------------------------------------------------------------------ choice and validation
-def pareto_mask(values: np.ndarray) -> np.ndarray:
-    """Rows of ``values`` (to be minimised, one column per objective) that no other row dominates."""
-    keep = np.ones(len(values), dtype=bool)
-    for i in range(len(values)):
-        others = np.delete(values, i, axis=0)
-        dominated = np.all(others <= values[i], axis=1) & np.any(others < values[i], axis=1)
-        keep[i] = not dominated.any()
-    return keep
-
-
 def choose(tuning: Tuning, frame):
     """(the chosen row or None, the Pareto rows): the best feasible trial, or with several objectives the
     feasible Pareto set and its member with the best first objective."""
