@@ -6,12 +6,13 @@ import re
 import pytest
 
 import mascot
-from mascot import analysis, plotting
+from mascot import analysis, plotting, simulation
 
 PUBLIC = (
     [getattr(mascot, name) for name in mascot.__all__]
     + [getattr(analysis, name) for name in analysis.__all__]
     + [getattr(plotting, name) for name in ("paper_figures", "plot_signal")]
+    + [getattr(simulation, name) for name in ("solve", "solve_batch")]
 )
 
 

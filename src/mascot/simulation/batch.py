@@ -67,8 +67,34 @@ def solve_batch(
     implementation: Implementation | None = None,
     solve: str = "network",
 ) -> Iterator[tuple[int, dict, SimulationResult, Controller]]:
-    """(index, variation, result, its controller) of every run, in the order of ``variations``
-    (what ``mascot.simulate_batch`` makes its rows of; the arguments are its own)."""
+    """(index, variation, result, its controller) of every run, in the order of ``variations``:
+    what ``mascot.simulate_batch`` makes its rows of. The call is checked at once; the runs are
+    solved as they are read.
+
+    Parameters
+    ----------
+    problem : Problem
+        The base run's problem.
+    controller : Controller
+        The base run's controller.
+    variations : sequence of dict
+        Per run, the settings that differ (``agents.<field>``, ``fault.<field>``,
+        ``controller.<field>``, ``implementation.<field>``).
+    t1 : float
+        End of the horizon (s).
+    t0 : float
+        Start of the horizon (s).
+    saveat : float or array_like, optional
+        Output step or times, as in ``solve``.
+    solver : SolverOptions, optional
+        As in ``solve`` (single-rate).
+    chunk_size : int, optional
+        Continuous runs held in memory at once (default 256; ``solve="network"`` only).
+    implementation : Implementation, optional
+        A digital, networked controller for every run; such runs go on threads.
+    solve : {"network", "by_follower"}
+        Every run as one solve of the whole network, or follower by follower.
+    """
     choice("solve", solve, SOLVES)
     if solve == "by_follower":
         if chunk_size is not None:

@@ -203,10 +203,41 @@ def solve(
             "each sample; use the single-rate solver (multirate=False)"
         )
     controller = controller.for_sample_period(implementation.sample_period)
-    sampled = implementation.sampled
     grid = _grid(t0, t1, saveat, max_output_times)
     _check_output_memory(grid.size, problem, controller, max_output_bytes)
+    plan = _plan(problem, controller, solver, implementation, grid, t0, t1)
+    solve_time = _drive(plan, progress)
+    return _named(plan, solve_time, metadata)
 
+
+@dataclass
+class _Plan:
+    """A solve made ready: the packed run, its compiled kernels, and how to drive its loop.
+
+    ``advance(pause)`` runs the loop to ``pause`` (a time, or a sample count of a digital run)
+    and says whether it is still running; ``end`` is the last pause, ``pauses`` those of a
+    progress bar (every 2 %; the same steps and samples either way).
+    """
+
+    problem: Problem
+    controller: Controller
+    solver: SolverOptions
+    implementation: Implementation
+    grid: np.ndarray
+    t0: float
+    t1: float
+    kernels: Any
+    run: _Run
+    advance: Any
+    end: float
+    pauses: np.ndarray
+    block: Any
+    sampler: Any
+    compile_time: float
+
+
+def _plan(problem, controller, solver, implementation, grid, t0, t1) -> _Plan:
+    """Pack, compile (timed apart: a zero-length call of the loop compiles it) and set the first step."""
     start = time.perf_counter()
     p = pack(problem, controller)
     kernels = kernels_for(problem, controller, kernel=_kernel_for(controller, problem.n, solver), n_q=len(p[1]))
@@ -224,57 +255,68 @@ def solve(
     opts = solver.step_options()
     net = _solver.Network(run.p, run.counters)
     run.st[ST_H] = kernels.initial_step(net, t0, run.y, run.fy, opts.rtol, opts.atol, opts.tab.error_order, t1 - t0)
-    sampler = None
-    if sampled:
+    block = None
+    if implementation.sampled:
         sampler = attach_sampler(run, implementation, problem, controller, grid, t0, t1)
         span = 2 * problem.n if sampler.euler else run.y.size
         group = _sampled.network_group(run.p, run.counters, run.y, span, problem.n)
         held = (run.y, run.fy, run.st, t1, 0, grid, run.out, run.p, opts, run.counters, run.mon, group)
-        # A call with no samples compiles the sample loop, so the compile time is reported apart.
-        kernels.run_sampled(*held)
+        kernels.run_sampled(*held)  # no samples: compiles the sample loop, so that its time is apart
+
+        def advance(pause) -> bool:
+            return kernels.run_sampled(*held[:4], int(pause), *held[5:]) == RUNNING
+
+        end, pauses = sampler.n_samples, np.unique(np.linspace(0, sampler.n_samples, 51).astype(np.int64)[1:])
     else:
-        # A zero-length call compiles the solver for this plant, so the compile time is reported apart.
+        sampler = None
         block = multirate_arrays(problem, controller, run.y.size) if solver.multirate else _solver.whole(run.y.size)
         step = kernels.advance_multirate if solver.multirate else kernels.advance
-        step(net, run.y, run.fy, run.st, t0, t0, grid, run.out, opts, run.mon, block)
-    run.st[ST_STATUS] = RUNNING
-    compile_time = time.perf_counter() - start
+        step(net, run.y, run.fy, run.st, t0, t0, grid, run.out, opts, run.mon, block)  # zero length: compiles
 
+        def advance(pause) -> bool:
+            step(net, run.y, run.fy, run.st, t1, pause, grid, run.out, opts, run.mon, block)
+            return run.st[ST_STATUS] == RUNNING
+
+        end, pauses = t1, np.linspace(t0, t1, 51)[1:]
+    run.st[ST_STATUS] = RUNNING
+    return _Plan(problem, controller, solver, implementation, grid, t0, t1, kernels, run, advance, end, pauses,
+                 block, sampler, time.perf_counter() - start)  # fmt: skip
+
+
+def _drive(plan: _Plan, progress: bool) -> float:
+    """Run the planned loop to the end of the horizon (pausing for a progress bar); its time (s)."""
     start = time.perf_counter()
+    run, t0, t1 = plan.run, plan.t0, plan.t1
     if not run.finite:
         run.st[ST_STATUS] = NON_FINITE
-    elif sampler is not None:
-        # Paused every 2 % of the samples for a progress bar (the same samples and steps either way).
-        count = sampler.n_samples
-        stops = np.unique(np.linspace(0, count, 51).astype(np.int64)[1:]) if progress else np.array([count])
-        bar = _progress_bar(t1 - t0, problem, controller) if progress else None
-        for k_stop in stops:
-            status = kernels.run_sampled(*held[:4], int(k_stop), *held[5:])
-            if bar is not None:
-                bar.update(min(run.st[ST_T], t1) - t0 - bar.n)
-            if status != RUNNING:
-                break
+        return time.perf_counter() - start
+    bar = _progress_bar(t1 - t0, plan.problem, plan.controller) if progress else None
+    for pause in plan.pauses if progress else np.array([plan.end]):
+        running = plan.advance(pause)
         if bar is not None:
-            bar.close()
-    else:
-        pauses = np.linspace(t0, t1, 51)[1:] if progress else np.array([t1])
-        bar = _progress_bar(t1 - t0, problem, controller) if progress else None
-        for t_pause in pauses:
-            step(net, run.y, run.fy, run.st, t1, t_pause, grid, run.out, opts, run.mon, block)
-            if bar is not None:
-                bar.update(min(run.st[ST_T], t1) - t0 - bar.n)
-            if run.st[ST_STATUS] != RUNNING:
-                break
-        if bar is not None:
-            bar.close()
-    solve_time = time.perf_counter() - start
+            bar.update(min(run.st[ST_T], t1) - t0 - bar.n)
+        if not running:
+            break
+    if bar is not None:
+        bar.close()
+    return time.perf_counter() - start
 
-    done = finish_run(kernels, controller, problem, grid, run, solver)
+
+def _named(plan: _Plan, solve_time: float, metadata: dict | None) -> SimulationResult:
+    """The result of a driven plan: signals, extrema, the named status and every statistic."""
+    problem, controller, solver, kernels, sampler = (
+        plan.problem,
+        plan.controller,
+        plan.solver,
+        plan.kernels,
+        plan.sampler,
+    )
+    done = finish_run(kernels, controller, problem, plan.grid, plan.run, solver)
     if solver.multirate:
         done.stats["refined_follower_steps"] = done.stats["rejected_steps"]
         done.stats["rejected_steps"] = 0  # macro steps are never rejected; follower steps are refined
-        done.stats["follower_evaluations"] = int(block.stats[_multirate.MR_EVALUATIONS])
-        done.stats["deepest_level"] = int(block.stats[_multirate.MR_DEEPEST])
+        done.stats["follower_evaluations"] = int(plan.block.stats[_multirate.MR_EVALUATIONS])
+        done.stats["deepest_level"] = int(plan.block.stats[_multirate.MR_DEEPEST])
     record = None
     if sampler is not None:
         record = sampled_record(sampler, problem, done)
@@ -282,16 +324,15 @@ def solve(
         done.stats["transmissions"] = int(sampler.transmissions.sum())
     stats = {
         **done.stats,
-        "compile_time_s": compile_time,
+        "compile_time_s": plan.compile_time,
         "cached_on_disk": kernels.cached_on_disk,
         "lean_rhs": kernels.lean,
         "solve_time_s": solve_time,
     }
-    attrs = run_attrs(problem, controller, t0, t1, solver, implementation, metadata)
-    result = SimulationResult(
+    attrs = run_attrs(problem, controller, plan.t0, plan.t1, solver, plan.implementation, metadata)
+    return SimulationResult(
         done.t, done.signals, done.states, done.status, done.message, stats, attrs, done.extrema, sampled=record
     )
-    return result
 
 
 def checked_implementation(implementation) -> Implementation:
