@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import mascot
@@ -257,3 +257,27 @@ def test_margins_command_rejects_an_unknown_case(capsys):
     with pytest.raises(SystemExit):
         main(["margins", "--out", "x", "--cases", "case9"])
     assert "unknown case 'case9'" in capsys.readouterr().err
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.floats(-1e300, 1e300, allow_nan=False, allow_infinity=False),
+    st.floats(1e-300, 1e300, allow_nan=False, allow_infinity=False),
+)
+@example(1e7, 1e-12)  # |value| / step past 2**63: the int64 floor used to wrap (u flipped sign)
+@example(0.3, 1e-20)
+@example(1e10, 1e-300)  # value / step overflows to inf
+def test_uniform_quantiser_keeps_the_sign_and_the_bound_at_any_scale(value, step):
+    q = quantise(value, 0, step)
+    assert math.isfinite(q)
+    assert q == 0.0 or (q > 0) == (value > 0)
+    assert abs(q - value) <= step / 2 * (1 + 1e-12) + 4e-16 * abs(value)
+
+
+def test_a_sample_record_or_delay_buffer_too_large_is_refused_before_it_is_built(case1):
+    impl = Implementation(sample_period=1e-12)
+    with pytest.raises(ValueError, match=r"^implementation\.sample_period: .* samples of 4 followers .* GiB; the"):
+        impl.check(case1, 0.0, 30.0)
+    impl = Implementation(sample_period=1e-9, delay=1e4)
+    with pytest.raises(ValueError, match=r"^implementation\.delay: delay buffers .* samples deep would hold .* GiB"):
+        impl.check(case1, 0.0, 1e-6)

@@ -71,7 +71,12 @@ def quantise(value, kind, q):
     if q <= 0.0 or not math.isfinite(value):
         return value
     if kind == 0:
-        return q * math.floor(value / q + 0.5)
+        ratio = value / q
+        if abs(ratio) >= 2.0**52:
+            # A whole number of steps at float precision already (math.floor's int64 would wrap
+            # past 2**63 and flip the sign; value / q may even overflow to inf).
+            return value
+        return q * math.floor(ratio + 0.5)
     if abs(value) < LOG_FLOOR:
         return 0.0  # below every representable level
     # Levels q^j; v maps to q^j when q^j / (1 + delta) < |v| <= q^j / (1 - delta).

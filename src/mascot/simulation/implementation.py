@@ -221,7 +221,7 @@ class Implementation:
                 per_agent(name, getattr(self, name), n)
             except ValueError as exc:
                 raise ValueError(f"implementation.{exc}") from None
-        self.delay_samples("implementation.delay", self.delay)
+        deepest = self.delay_samples("implementation.delay", self.delay)
         indptr, indices, _ = problem.graph.csr
         for k, link in enumerate(self.links):
             where = f"implementation.links[{k}]"
@@ -235,7 +235,8 @@ class Implementation:
                         f"{where}: follower {link.receiver} does not receive from follower {link.sender} in the graph"
                     )
             if link.delay is not None:
-                self.delay_samples(f"{where}.delay", link.delay)
+                deepest = max(deepest, self.delay_samples(f"{where}.delay", link.delay))
+        _check_sampler_memory(n_samples(period, t0, t1), deepest + 1, n)
 
     def delay_samples(self, name: str, delay: float) -> int:
         """A delay (s) as a whole number of samples; refused, with the nearest allowed values, if it is not one."""
@@ -345,6 +346,25 @@ class Sampler(NamedTuple):
     rec_v_nb: np.ndarray
     rec_lead: np.ndarray
     progress: np.ndarray
+
+
+# The most bytes a digital run's per-sample record or its delay buffers may hold (as saveat's
+# ``max_output_bytes`` default): a setting that needs more is refused before anything is built.
+SAMPLER_MEMORY = 4 * 2**30
+
+
+def _check_sampler_memory(count: int, depth: int, n: int) -> None:
+    """Refuse, naming the key, a sample count or delay depth whose arrays would not fit ``SAMPLER_MEMORY``."""
+    needs = (
+        ("implementation.sample_period", count * n, f"{count:,} samples of {n} followers (a broadcast flag each)"),
+        ("implementation.delay", depth * (17 * n + 24), f"delay buffers {depth:,} samples deep"),
+    )
+    for key, needed, what in needs:
+        if needed > SAMPLER_MEMORY:
+            raise ValueError(
+                f"{key}: {what} would hold {needed / 2**30:.3g} GiB; the limit is {SAMPLER_MEMORY / 2**30:.3g} GiB "
+                "(a longer sample period, a shorter delay or horizon)"
+            )
 
 
 def n_samples(period: float, t0: float, t1: float) -> int:
