@@ -54,7 +54,21 @@ _TEMPLATE_EXPORTS = (
 # functions that reach the closed loop through ``evaluate`` (one copy per kind of loop, named
 # with the kind's suffix), the kinds' own functions (inlined), and the loops of one kind.
 _GENERIC = (initial_step, rk_stages, attempt, dop853_rows, _solver.steps_until, _solver.advance)
-_CALLED = (initial_step, _solver.advance)  # called from Python, and they allocate
+# The compile flags of each generic function. The step loop holds no array past its call and
+# allocates none: compiled without reference counting (as rhs, see _TEMPLATE); a counted step
+# loop pays an atomic increment and decrement per array of the monitor, the block and the options
+# it passes on, every step (bench/handwritten.py 1.38 times the hand-written loop with it, 1.20
+# without; 1.21 at 70a75a6). The trial step, its stages and DOP853's dense rows are inlined into
+# the loops that call them (numba IR): numba optimises every function again with all it calls
+# linked in, so each level of calls re-optimises the right-hand side (Case 1's first compile
+# from empty caches: 29.6, 34.1, 31.5 s with them called, 24.9, 25.4, 28.6 s inlined, runs of
+# bench/compile.py alternated). Called from Python and allocating: initial_step and advance.
+_GENERIC_FLAGS = {
+    _solver.steps_until: ", _nrt=False",
+    attempt: ', inline="always"',
+    rk_stages: ', inline="always"',
+    dop853_rows: ', inline="always"',
+}
 _KINDS = (
     ("", ("evaluate_network", "record_network", "finish_network"), _GENERIC),
     ("_held", ("evaluate_held", "record_coupled", "finish_coupled"), _GENERIC[1:]),
@@ -486,14 +500,7 @@ def _loop_source() -> str:
     for suffix, hooks, generic in _KINDS:
         renames = {func.__name__: func.__name__ + suffix for func in _GENERIC}
         renames.update({slot: hook for slot, hook in zip(("evaluate", "record", "finish"), hooks, strict=True) if hook})
-        # The step loop, the trial step and its stages hold no array past their call and allocate
-        # none: compiled without reference counting (as rhs, see _TEMPLATE), and called, not
-        # inlined, so that the multirate and by-follower loops share one copy. A counted step loop
-        # pays an atomic increment and decrement per array of the monitor, the block and the
-        # options it passes on, every step: bench/handwritten.py 1.38 times the hand-written loop
-        # with it, 1.20 without (1.21 at 70a75a6).
-        parts += [_copied(func, func.__name__ + suffix, renames, "" if func in _CALLED else ", _nrt=False")
-                  for func in generic]  # fmt: skip
+        parts += [_copied(func, func.__name__ + suffix, renames, _GENERIC_FLAGS.get(func, "")) for func in generic]
     parts += [_copied(func, func.__name__, {}, ', inline="always"') for func in _HOOKS]
     for loop, suffix, flags in _LOOPS:
         parts.append(_copied(loop, loop.__name__, {func.__name__: func.__name__ + suffix for func in _GENERIC}, flags))
