@@ -372,6 +372,20 @@ def _nussbaum_source(classes: tuple, in_env: bool = True) -> str:
 _KERNEL_PREFIX = "_kernel_"  # the globals of a parallel kernel copied into a generated module
 
 
+def _function_def(func) -> ast.FunctionDef | None:
+    """The parsed definition of a plain function (no closure, no defaults) whose source is one
+    ``def``, or None."""
+    if not isinstance(func, types.FunctionType) or func.__closure__ or func.__defaults__ or func.__kwdefaults__:
+        return None
+    try:
+        tree = ast.parse(textwrap.dedent(inspect.getsource(func)))
+    except (OSError, TypeError, SyntaxError):
+        return None
+    if len(tree.body) != 1 or not isinstance(tree.body[0], ast.FunctionDef):
+        return None
+    return tree.body[0]
+
+
 def _parallel_kernel_source(kernel: Callable) -> str | None:
     """``controller_kernel``: a copy of a kernel compiled for parallel threads, when its source can
     live in a generated module, compiled there (and cached) with ``parallel=True``.
@@ -382,15 +396,9 @@ def _parallel_kernel_source(kernel: Callable) -> str | None:
     rewritten), importing every other global it reads from the kernel's own module.
     """
     func = getattr(kernel, "py_func", kernel)
-    if not isinstance(func, types.FunctionType) or func.__closure__ or func.__defaults__ or func.__kwdefaults__:
+    node = _function_def(func)
+    if node is None or func.__code__.co_argcount != 9:
         return None
-    try:
-        tree = ast.parse(textwrap.dedent(inspect.getsource(func)))
-    except (OSError, TypeError, SyntaxError):
-        return None
-    if len(tree.body) != 1 or not isinstance(tree.body[0], ast.FunctionDef) or func.__code__.co_argcount != 9:
-        return None
-    node = tree.body[0]
     node.decorator_list = []  # the copy has its own; names read only there are not imported
     env = func.__code__.co_varnames[3]
     free = _free_names_of(node)
@@ -514,22 +522,16 @@ def _portable_source(func: Callable, new_name: str) -> str | None:
         # Written by mascot itself (an expression or a fault schedule): numpy, numbers and
         # mascot's own compiled helpers.
         body = ast.parse(generated).body
-        node = next(item for item in body if isinstance(item, ast.FunctionDef))
+        written = next(item for item in body if isinstance(item, ast.FunctionDef))
         imports = [ast.unparse(item) for item in body if isinstance(item, ast.ImportFrom)]
-        node.name = new_name
-        node.decorator_list = [ast.parse("njit(cache=CACHE)", mode="eval").body]
-        return "\n".join(["import numpy as np", *imports, ast.unparse(node)])
+        written.name = new_name
+        written.decorator_list = [ast.parse("njit(cache=CACHE)", mode="eval").body]
+        return "\n".join(["import numpy as np", *imports, ast.unparse(written)])
     if isinstance(func, numba.core.registry.CPUDispatcher):
         func = func.py_func
-    if not isinstance(func, types.FunctionType) or func.__closure__ or func.__defaults__ or func.__kwdefaults__:
+    node = _function_def(func)
+    if node is None or node.name != func.__name__:
         return None
-    try:
-        tree = ast.parse(textwrap.dedent(inspect.getsource(func)))
-    except (OSError, TypeError, SyntaxError):
-        return None
-    if len(tree.body) != 1 or not isinstance(tree.body[0], ast.FunctionDef) or tree.body[0].name != func.__name__:
-        return None
-    node = tree.body[0]
     imports = []
     for name in func.__code__.co_names:
         if name in func.__globals__:
