@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import ast
 import inspect
-import sys
 import textwrap
 import types
 from collections.abc import Callable
@@ -21,7 +20,7 @@ from typing import Any
 
 import numba
 
-__all__ = ["inline_kernel", "env_callees"]
+__all__ = ["inline_kernel"]
 
 _ENV = 3  # the position of ``env`` in a kernel's arguments (t, yc, plant, env, ...)
 
@@ -62,21 +61,3 @@ def _inlined(func: Any, position: int, seen: tuple) -> Callable:
 def inline_kernel(kernel: Callable) -> Callable:
     """``kernel`` compiled inline into its caller, as is every compiled function it passes ``env`` to."""
     return _inlined(getattr(kernel, "py_func", kernel), _ENV, ())
-
-
-def env_callees(kernel: Callable) -> set[types.ModuleType]:
-    """The modules of the compiled functions ``inline_kernel`` inlines into ``kernel`` (a generated
-    module's cache key holds their sources: numba's cache does not see an inlined function change)."""
-    todo: list[tuple[Any, int]] = [(getattr(kernel, "py_func", kernel), _ENV)]
-    seen: set[int] = set()
-    modules: set[types.ModuleType] = set()
-    while todo:
-        func, position = todo.pop()
-        if id(func) in seen:
-            continue
-        seen.add(id(func))
-        for name, k in _env_calls(func, position).items():
-            callee = func.__globals__[name].py_func
-            modules.add(sys.modules[callee.__module__])
-            todo.append((callee, k))
-    return modules

@@ -136,7 +136,14 @@ def _key_modules() -> set:
     """The modules whose source a generated module's cache key includes: those it imports from,
     and those of every compiled function those reach (numba's cache does not see their changes)."""
     modules = {module for module, _ in _EXPORTS} | {sys.modules[f.__module__] for f in _TRANSPLANTED}
-    todo = [getattr(module, name) for module, names in _EXPORTS for name in names]
+    return modules | _reached_modules([getattr(module, name) for module, names in _EXPORTS for name in names])
+
+
+def _reached_modules(values: list) -> set:
+    """The modules of the compiled functions among ``values`` and of every compiled function
+    they call, through their globals."""
+    modules: set = set()
+    todo = list(values)
     seen: set[int] = set()
     while todo:
         value = todo.pop()
@@ -811,7 +818,8 @@ def _on_disk(
     digest = hashlib.sha256()
     digest.update(text.encode())
     # numba's cache does not see changes in imported code, so their sources enter the name.
-    modules = _key_modules() | {sys.modules[location[0]]} | _inline.env_callees(kernel)
+    # The kernel's module and those of every compiled function it calls (inlined or linked).
+    modules = _key_modules() | {sys.modules[location[0]]} | _reached_modules([kernel])
     modules |= {sys.modules[m] for m, _ in places}
     modules |= {sys.modules[cls.__module__] for cls in nonlinear}
     for module in sorted(modules, key=lambda m: m.__name__):
