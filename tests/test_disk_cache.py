@@ -85,3 +85,57 @@ def test_the_parallel_scheme1_kernel_is_cached_on_disk(tmp_path):
     assert "Cannot cache" not in warnings
     assert first["status"] == second["status"] == "success" and first["u"] == second["u"]
     assert second["compile"] < 0.25 * first["compile"], (first, second)
+
+
+HELPER = """
+from numba import njit
+
+
+@njit(cache=True)
+def gain():
+    return {gain}
+"""
+
+CALLER = """
+from dataclasses import dataclass
+
+from numba import njit
+
+import mascot
+from mascot.control.scheme1 import scheme1_kernel
+from helper import gain
+
+
+@njit(cache=True)
+def scaled_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters):
+    scheme1_kernel(t, yc, plant, env, q, dyc, u_out, sig, counters)
+    for i in env.agents:
+        u_out[i] = gain() * u_out[i]
+
+
+@dataclass(frozen=True)
+class Scaled(mascot.Scheme1):
+    pass
+
+
+Scaled.kernel = scaled_kernel
+Scaled.parallel_kernel = None
+"""
+
+
+@pytest.mark.slow
+def test_an_edit_of_a_helper_the_kernel_calls_is_seen_by_the_next_process(tmp_path):
+    """The helper lives in another module than the kernel: its source is in the cache key."""
+    (tmp_path / "scaled.py").write_text(CALLER)
+    script = tmp_path / "run.py"
+    setup = "from scaled import Scaled\nproblem, controller = mascot.case1(), Scaled()"
+    tests = str(Path(__file__).resolve().parent)
+    script.write_text(RUN.format(folder=str(tmp_path), tests=tests, setup=setup, t1=0.5))
+    env = {**os.environ, "MASCOT_CACHE_DIR": str(tmp_path / "mascot"), "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    u = []
+    for value in (1.0, 0.5):
+        (tmp_path / "helper.py").write_text(HELPER.format(gain=value))
+        run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env)
+        assert run.returncode == 0, run.stderr[-2000:]
+        u.append(json.loads(run.stdout.strip().splitlines()[-1])["u"])
+    assert u[0] != u[1]
