@@ -29,9 +29,12 @@ print(json.dumps({"status": r.status, "compile": r.stats["compile_time_s"]}))
 
 
 def _tree(commit: str) -> Path:
-    folder = Path(tempfile.gettempdir()) / f"mascot-golden-{commit[:12]}"
+    """The worktree of ``commit`` that ``bench/golden.py --base`` uses (made when missing)."""
+    repo = str(HERE.parent)
+    sha = subprocess.run(["git", "-C", repo, "rev-parse", commit], check=True, capture_output=True, text=True)
+    folder = Path(tempfile.gettempdir()) / f"mascot-golden-{sha.stdout.strip()[:12]}"
     if not folder.exists():
-        subprocess.run(["git", "-C", str(HERE.parent), "worktree", "add", "--detach", str(folder), commit], check=True)
+        subprocess.run(["git", "-C", repo, "worktree", "add", "--detach", str(folder), commit], check=True)
     return folder
 
 
