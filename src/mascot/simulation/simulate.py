@@ -304,14 +304,8 @@ def _drive(plan: _Plan, progress: bool) -> float:
 
 def _named(plan: _Plan, solve_time: float, metadata: dict | None) -> SimulationResult:
     """The result of a driven plan: signals, extrema, the named status and every statistic."""
-    problem, controller, solver, kernels, sampler = (
-        plan.problem,
-        plan.controller,
-        plan.solver,
-        plan.kernels,
-        plan.sampler,
-    )
-    done = finish_run(kernels, controller, problem, plan.grid, plan.run, solver)
+    problem, controller, solver, sampler = plan.problem, plan.controller, plan.solver, plan.sampler
+    done = finish_run(plan.kernels, controller, problem, plan.grid, plan.run, solver)
     if solver.multirate:
         done.stats["refined_follower_steps"] = done.stats["rejected_steps"]
         done.stats["rejected_steps"] = 0  # macro steps are never rejected; follower steps are refined
@@ -325,8 +319,8 @@ def _named(plan: _Plan, solve_time: float, metadata: dict | None) -> SimulationR
     stats = {
         **done.stats,
         "compile_time_s": plan.compile_time,
-        "cached_on_disk": kernels.cached_on_disk,
-        "lean_rhs": kernels.lean,
+        "cached_on_disk": plan.kernels.cached_on_disk,
+        "lean_rhs": plan.kernels.lean,
         "solve_time_s": solve_time,
     }
     attrs = run_attrs(problem, controller, plan.t0, plan.t1, solver, plan.implementation, metadata)
